@@ -8,9 +8,10 @@ that interrupts running work at breaks and shift ends (the remaining time is kep
 process woken after the completions of an instant; the same tasks, precedence, crew, calendar, walking
 paths (the same :class:`PathPlanner`), dispatch rule (the same :mod:`site_abs.dispatch` object) and
 durations (the surrogate's own sampling of the calibration, drawn from the same ``np.random.Generator``
-in the same order), logging the same :class:`Event` records and worker state intervals. It does not
-record posture exposure, which our executor does, so the comparison favours SimPy slightly. The run is
-checked to be the same run: every ``finish`` (area, worker, time to 1 µs) and the event count must match.
+in the same order), logging the same :class:`Event` records, worker state intervals and posture
+exposure records (one per worked segment of a tie order, as the surrogate executor writes them). The
+run is checked to be the same run: every ``finish`` (area, worker, time to 1 µs), the event count and
+the posture records must match.
 
 Throughput = events in the log / CPU time of the whole run (setup, dispatch, sampling, logging; CPU
 time of this process, so other processes on a shared machine count less than in wall time), both
@@ -36,9 +37,9 @@ import numpy as np  # noqa: E402
 import simpy  # noqa: E402
 
 from site_abs.dispatch import DISPATCH_RULES, make_rule  # noqa: E402
-from site_abs.events import NAN, Event, StateInterval  # noqa: E402
+from site_abs.events import NAN, Event, PostureExposure, StateInterval  # noqa: E402
 from site_abs.executors.base import TieOrder  # noqa: E402
-from site_abs.executors.surrogate import SurrogateExecutor, _ppf  # noqa: E402
+from site_abs.executors.surrogate import PhasePosture, SurrogateExecutor, segment_posture  # noqa: E402
 from site_abs.scenario import Scenario, load_scenario, with_overrides  # noqa: E402
 from site_abs.scheduler import simulate  # noqa: E402
 from site_abs.site import PathPlanner  # noqa: E402
@@ -106,6 +107,7 @@ class SimPyModel:
         self.workers = [_W(w, ex, ey) for w in sc.crew]
         self.events: list[Event] = []
         self.intervals: list[StateInterval] = []
+        self.postures: list[PostureExposure] = []
         self.open = False
         self.opened = self.env.event()
         self.dispatch_pending = False
@@ -187,8 +189,9 @@ class SimPyModel:
                     self.set_state(w, "idle" if w.free else w.mode, "" if w.free else w.area)
                 self.request_dispatch()
 
-    def work(self, w: _W, duration: float, state: str):
-        """Spend ``duration`` of open time; a break or shift end interrupts it and the rest follows later."""
+    def work(self, w: _W, duration: float, state: str, post: PhasePosture | None = None, area=None):
+        """Spend ``duration`` of open time; a break or shift end interrupts it and the rest follows later.
+        With ``post`` (a tie order's phase posture) each worked segment writes a posture record."""
         env, left = self.env, duration
         while True:
             w.mode = state
@@ -199,10 +202,18 @@ class SimPyModel:
             try:
                 yield env.timeout(left)
                 w.working = False
+                left = 0.0
                 return
             except simpy.Interrupt:
                 w.working = False
                 left -= env.now - start
+            finally:
+                if post is not None and env.now > start:
+                    done = duration - left if left > 0.0 else duration
+                    w0 = done - (env.now - start)
+                    shares = segment_posture(post, w0, min(duration, done))
+                    if shares is not None:
+                        self.postures.append(PostureExposure(w.id, area.id, area.height_m, start, env.now, *shares))
 
     def worker(self, w: _W):
         env, areas, sampler = self.env, self.sc.areas, self.sampler
@@ -215,15 +226,14 @@ class SimPyModel:
             if length > 1e-9:
                 self.set_state(w, "walking", a.id)
                 self.emit("depart", w.id, a.id, w.x, w.y, length, "walk:surrogate")
-                speed = _ppf(sampler._walk_q[w.id], float(self.rng.random()))
                 t0 = env.now
-                yield from self.work(w, length / speed, "walking")
+                yield from self.work(w, sampler.walk_time(w.id, length), "walking")
                 w.x, w.y = path[-1]
                 self.emit("arrive", w.id, a.id, w.x, w.y, env.now - t0, "walk:surrogate")
             self.set_state(w, "working", a.id)
             self.emit("start", w.id, a.id, w.x, w.y, float(a.ties), w.spec.tool.name)
-            timing, _ = sampler._tie_timing(TieOrder(w.spec, a))
-            yield from self.work(w, timing.total_s, "working")
+            timing, post = sampler.tie_timing(TieOrder(w.spec, a))
+            yield from self.work(w, timing.total_s, "working", None if w.spec.kind == "robot" else post, a)
             self.emit("finish", w.id, a.id, w.x, w.y, float(a.ties),
                       f"approach={timing.approach_s:.3f};lower={timing.lower_s:.3f};tie={timing.tie_s:.3f};"
                       f"rise={timing.rise_s:.3f}")
@@ -259,6 +269,14 @@ class SimPyModel:
 
 def finishes(events) -> list[tuple[str, str, int]]:
     return [(e.area, e.worker, round(e.t_s * 1e6)) for e in events if e.kind == "finish"]
+
+
+def same_postures(a, b) -> bool:
+    """The same posture records (worker, area, times to 1 µs, shares to 1e-9)."""
+    key = lambda p: (p.worker, p.area, round(p.start_s * 1e6), round(p.end_s * 1e6))  # noqa: E731
+    return len(a) == len(b) and all(
+        key(p) == key(q) and np.allclose(p[5:], q[5:], rtol=0, atol=1e-9)
+        for p, q in zip(sorted(a, key=key), sorted(b, key=key), strict=True))
 
 
 def timed(fn):
@@ -326,7 +344,8 @@ def main() -> int:
             ours.append(t)
             t, model = timed(lambda sc=sc: SimPyModel(sc, sc.seed).run())
             theirs.append(t)
-            same &= finishes(res.events) == finishes(model.events) and len(res.events) == len(model.events)
+            same &= (finishes(res.events) == finishes(model.events) and len(res.events) == len(model.events)
+                     and same_postures(res.postures, model.postures))
         n = len(res.events)
         a, b = statistics.median(ours), statistics.median(theirs)
         ratio = b / a

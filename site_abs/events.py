@@ -22,7 +22,7 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import pandas as pd
 
@@ -44,9 +44,11 @@ RUN_RESULT_VERSION = 1
 
 NAN = float("nan")
 
+# The per-event records below are NamedTuples, not frozen dataclasses: the same immutability and field
+# access, ~4x cheaper to build (a 10k-task run builds ~100k of them; benchmarks/bench_events.py).
 
-@dataclass(frozen=True)
-class Event:
+
+class Event(NamedTuple):
     """One entry of the event log."""
 
     t_s: float  # simulation time [s]
@@ -60,8 +62,7 @@ class Event:
     detail: str  # free text (e.g. "walk:kinematic-gait", conflict partner)
 
 
-@dataclass(frozen=True)
-class StateInterval:
+class StateInterval(NamedTuple):
     """What a worker did during [start_s, end_s), for utilisation and the Gantt chart."""
 
     worker: str  # worker id
@@ -71,8 +72,7 @@ class StateInterval:
     area: str  # work area worked at / walked to, or ""
 
 
-@dataclass(frozen=True)
-class PostureExposure:
+class PostureExposure(NamedTuple):
     """Posture exposure of one task (or one physics sample window)."""
 
     worker: str  # worker id
@@ -85,8 +85,7 @@ class PostureExposure:
     mean_knee_flexion_deg: float  # mean knee flexion over the window [deg]
 
 
-@dataclass(frozen=True)
-class PathRecord:
+class PathRecord(NamedTuple):
     """A path walked between two places."""
 
     worker: str  # worker id

@@ -110,6 +110,7 @@ class Scheduler:
         self.free: set[int] = set(range(len(self.workers)))  # workers without an order
         # Where emitted events go: a list, or an EventLog streaming them to disk (the sink does the I/O).
         self.events: list[Event] | EventLog = [] if events is None else events
+        self.n_events = len(self.events)  # the next event's sequence number
         self.intervals: list[StateInterval] = []
         self.paths: list[PathRecord] = []
         self.heap: list[tuple[float, int, int, int]] = []
@@ -131,7 +132,8 @@ class Scheduler:
 
     def emit(self, kind: str, worker: str = "", area: str = "", x: float = NAN, y: float = NAN,
              value: float = NAN, detail: str = "") -> None:
-        self.events.append(Event(self.now, len(self.events), kind, worker, area, x, y, value, detail))
+        self.events.append(Event(self.now, self.n_events, kind, worker, area, x, y, value, detail))
+        self.n_events += 1
 
     def push(self, t: float, prio: int, code: int) -> int:
         self.seq += 1
@@ -308,21 +310,24 @@ class Scheduler:
                 self._release(i)
         self._next_calendar()
         n = len(sc.areas)
+        heap, ex = self.heap, self.ex
         while self.done < n:
-            t_next = self.heap[0][0] if self.heap else math.inf
-            adv = self.ex.advance(self.now, t_next)
-            if adv.reports:
-                for rep in adv.reports:  # in time order, all within [now, adv.t_s]
-                    self.now = max(self.now, rep.t_s)
-                    self._report(rep)
-                self.now = adv.t_s
-                continue
-            if not self.heap:
+            t_next = heap[0][0] if heap else math.inf
+            if ex.next_completion_s() <= t_next:  # else advance would return nothing: skip the call
+                adv = ex.advance(self.now, t_next)
+                if adv.reports:
+                    for rep in adv.reports:  # in time order, all within [now, adv.t_s]
+                        if rep.t_s > self.now:
+                            self.now = rep.t_s
+                        self._report(rep)
+                    self.now = adv.t_s
+                    continue
+            if not heap:
                 raise SimulationError(
                     f"{n - self.done} of {n} areas unfinished when the calendar ended "
                     f"(calendar.max_days = {sc.calendar.max_days})",
                 )
-            t, _, seq, code = heapq.heappop(self.heap)
+            t, _, seq, code = heapq.heappop(heap)
             self.now = t
             if code == _CAL:
                 self._calendar_event(self._cal_kind.pop(seq))

@@ -193,7 +193,7 @@ def test_zero_ties_and_worker_that_never_worked_gives_nulls_not_nan() -> None:
 
 def test_incident_lost_time_falls_back_to_recovery_time() -> None:
     r = hand_built_result()
-    events = [replace(e, value=NAN) if e.kind == "incident" else e for e in r.events]
+    events = [e._replace(value=NAN) if e.kind == "incident" else e for e in r.events]
     m = compute_metrics(replace(r, events=events))
     assert m["incidents"]["lost_s"] == 45.0  # incident at 700 s, recovered at 745 s
 

@@ -34,8 +34,25 @@ def test_reward_coefficients_hand_computed() -> None:
     t = task_reward_terms(root, hands, target, False, cfg)
     assert math.isclose(t["task_root"], cfg.w_task * cfg.w_root * 0.1 / 2)
     assert math.isclose(t["task_hands"], cfg.w_task * cfg.w_hands * (0.1 / 2 + 0.1 / 2))
+    assert t["task_precision"] == 0.0  # the paper's reward by default
     done = task_reward_terms(root, hands, target, True, cfg)
     assert sum(done.values()) == cfg.w_task  # R^T = 1 when finished, weighted by ω^T
+
+
+def test_precision_term_hand_computed_and_narrower_than_the_hands_term() -> None:
+    cfg = TaskRewardConfig(w_precision=0.25, precision_baseline_m=0.1)
+    assert math.isclose(cfg.a_precision, -math.log(0.1) / 0.1**2)
+    target, root = np.zeros(3), np.zeros(3)
+    at_l = task_reward_terms(root, np.array([[0.1, 0.0, 0.0], [0.0, 0.0, 0.1]]), target, False, cfg)
+    assert math.isclose(at_l["task_precision"], cfg.w_task * 0.25 * (0.1 / 2 + 0.1 / 2))
+    # Between 3 and 6 cm from the tie point the precision term still changes a lot; the hands term barely.
+    near = task_reward_terms(root, np.full((2, 3), 0.03 / math.sqrt(3)), target, False, cfg)
+    edge = task_reward_terms(root, np.full((2, 3), 0.06 / math.sqrt(3)), target, False, cfg)
+    assert near["task_precision"] / edge["task_precision"] > 1.5
+    assert near["task_hands"] / edge["task_hands"] < 1.05
+    assert task_reward_terms(root, np.zeros((2, 3)), target, True, cfg)["task_precision"] == 0.0
+    with pytest.raises(ValueError, match="w_precision"):
+        TaskRewardConfig(w_precision=-0.1)
 
 
 def test_reward_terms_sum_to_reward(env: SkillEnv) -> None:

@@ -133,13 +133,13 @@ def test_progress_only_with_hands_in_area_and_area_turns_green() -> None:
 def test_rewards_and_observations_match_the_shared_functions() -> None:
     # Area 2 encloses w0's hands at the start (rotated frame); area 0 is out of w2's reach.
     areas = tuple(WorkArea((0.0, 0.0, 0.4 + 0.2 * j), yaw=0.2 * j, half_size=(0.3, 0.4, 0.3)) for j in range(3))
-    cfg = WorldConfig(n_workers=3, areas=areas, max_cycles=30, task=TaskRewardConfig(w_task=0.7))
+    cfg = WorldConfig(n_workers=3, areas=areas, max_cycles=30, task=TaskRewardConfig(w_task=0.7, w_precision=0.3))
     env = SiteWorld(cfg)
     env.reset(seed=2)
     env.assign("w0", 2, 1.5)
     env.assign("w2", 0, 3.0)
     rng = np.random.default_rng(0)
-    seen_inside = set()
+    seen_inside, seen_precision = set(), set()
     for _ in range(8):
         _, rew, _, _, info = env.step({a: rng.uniform(-0.4, 0.4, NUM_JOINTS).astype(np.float32) for a in env.agents})
         for i, a in enumerate(env.possible_agents):
@@ -159,13 +159,16 @@ def test_rewards_and_observations_match_the_shared_functions() -> None:
                 assert info[a]["in_area"] == inside
                 seen_inside.add(inside)
                 want = task_reward_terms(root, hands, np.asarray(areas[j].center), bool(env.area_finished[j]), cfg.task)
+                assert terms.keys() == want.keys()
                 for k, v in want.items():
                     assert terms[k] == pytest.approx(v, rel=1e-12, abs=1e-15)
+                seen_precision.add(terms["task_precision"] > 0.0)
                 target, progress = np.asarray(areas[j].center), float(env.area_progress[j])
                 phase = env.time / (1.5 if a == "w0" else 3.0)
             obs_i = env._observe(np.array([info[x]["in_area"] if x in info else False for x in env.possible_agents]))[i]
             np.testing.assert_array_equal(obs_i, observation(env.data, env.bodies[i], target, progress, inside, phase))
     assert seen_inside == {True, False}
+    assert True in seen_precision  # the precision kernel is exercised, not only its zero
     assert env.area_progress[2] > 0.0 and env.area_progress[0] == 0.0
 
 

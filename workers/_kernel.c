@@ -190,9 +190,9 @@ typedef struct {
     Py_buffer b[NB];
     int nheld;
     Py_ssize_t n, m, ngeom;
-    double dt, neg_a[3], term_w[9], w_task, fall_height, unstable_qvel;
+    double dt, neg_a[5], term_w[15], w_task, fall_height, unstable_qvel;
     int terminate;
-    PyObject *k_area, *k_progress, *k_in_area, *k_terms, *k_events, *k_root, *k_hands, *k_done, *k_kind, *v_fell;
+    PyObject *k_area, *k_progress, *k_in_area, *k_terms, *k_events, *k_root, *k_hands, *k_prec, *k_done, *k_kind, *v_fell;
 } World;
 
 #define D(w, k) ((double *)(w)->b[k].buf)
@@ -202,7 +202,7 @@ typedef struct {
 static void World_dealloc(World *w) {
     for (int k = 0; k < w->nheld; k++) PyBuffer_Release(&w->b[k]);
     Py_XDECREF(w->k_area); Py_XDECREF(w->k_progress); Py_XDECREF(w->k_in_area); Py_XDECREF(w->k_terms);
-    Py_XDECREF(w->k_events); Py_XDECREF(w->k_root); Py_XDECREF(w->k_hands); Py_XDECREF(w->k_done);
+    Py_XDECREF(w->k_events); Py_XDECREF(w->k_root); Py_XDECREF(w->k_hands); Py_XDECREF(w->k_prec); Py_XDECREF(w->k_done);
     Py_XDECREF(w->k_kind); Py_XDECREF(w->v_fell);
     Py_TYPE(w)->tp_free((PyObject *)w);
 }
@@ -258,8 +258,8 @@ static int World_init(World *w, PyObject *args, PyObject *kw) {
         check_index(L(w, B_CTRL_ADR), n * NJ, buf_len(&w->b[B_CTRL]), "ctrl_adr"))
         return -1;
     double terminate;
-    if (get_double(params, "dt", &w->dt) || get_doubles(params, "neg_a", w->neg_a, 3) ||
-        get_doubles(params, "term_w", w->term_w, 9) || get_double(params, "w_task", &w->w_task) ||
+    if (get_double(params, "dt", &w->dt) || get_doubles(params, "neg_a", w->neg_a, 5) ||
+        get_doubles(params, "term_w", w->term_w, 15) || get_double(params, "w_task", &w->w_task) ||
         get_double(params, "fall_height", &w->fall_height) || get_double(params, "unstable_qvel", &w->unstable_qvel) ||
         get_double(params, "terminate", &terminate))
         return -1;
@@ -271,6 +271,7 @@ static int World_init(World *w, PyObject *args, PyObject *kw) {
     w->k_events = PyUnicode_InternFromString("events");
     w->k_root = PyUnicode_InternFromString("task_root");
     w->k_hands = PyUnicode_InternFromString("task_hands");
+    w->k_prec = PyUnicode_InternFromString("task_precision");
     w->k_done = PyUnicode_InternFromString("task_done");
     w->k_kind = PyUnicode_InternFromString("kind");
     w->v_fell = PyUnicode_InternFromString("fell");
@@ -354,7 +355,7 @@ static PyObject *World_observe(World *w, PyObject *args) {
     Py_RETURN_NONE;
 }
 
-static PyObject *make_info(World *w, Py_ssize_t i, const double t[3]) {
+static PyObject *make_info(World *w, Py_ssize_t i, const double t[4]) {
     long long a = L(w, B_ASSIGNED)[i];
     double prog = D(w, B_PROGRESS)[a < 0 ? w->m : a];
     PyObject *terms = PyDict_New(), *info = PyDict_New(), *v;
@@ -362,7 +363,8 @@ static PyObject *make_info(World *w, Py_ssize_t i, const double t[3]) {
 #define SET(d, k, expr) do { v = (expr); if (!v || PyDict_SetItem(d, k, v) < 0) { Py_XDECREF(v); goto fail; } Py_DECREF(v); } while (0)
     SET(terms, w->k_root, PyFloat_FromDouble(t[0]));
     SET(terms, w->k_hands, PyFloat_FromDouble(t[1]));
-    SET(terms, w->k_done, PyFloat_FromDouble(t[2]));
+    SET(terms, w->k_prec, PyFloat_FromDouble(t[2]));
+    SET(terms, w->k_done, PyFloat_FromDouble(t[3]));
     SET(info, w->k_area, PyLong_FromLongLong(a));
     SET(info, w->k_progress, PyFloat_FromDouble(prog));
     SET(info, w->k_in_area, PyBool_FromLong(U8(w, B_IN_AREA)[i]));
@@ -396,16 +398,16 @@ static PyObject *World_post(World *w, PyObject *args) {
     const double *work_s = D(w, B_WORK_S);
     PyObject *fin_list = PyList_New(0), *rewards = NULL, *infos = NULL, *result = NULL;
     if (!fin_list) goto release_out;
-    double rel[16][3][3], terms[16][3];
+    double rel[16][3][3], terms[16][4];
     double (*relp)[3][3] = n <= 16 ? rel : PyMem_Malloc(sizeof(double[3][3]) * n);
-    double (*tp)[3] = n <= 16 ? terms : PyMem_Malloc(sizeof(double[3]) * n);
+    double (*tp)[4] = n <= 16 ? terms : PyMem_Malloc(sizeof(double[4]) * n);
     if (!relp || !tp) { PyErr_NoMemory(); goto cleanup; }
     int any_assigned = 0;
     for (Py_ssize_t i = 0; i < n; i++) any_assigned |= has[i];
     if (!any_assigned) { /* nothing to work on: no task terms, nobody in an area */
         for (Py_ssize_t i = 0; i < n; i++) {
             in_area[i] = 0;
-            tp[i][0] = tp[i][1] = tp[i][2] = 0.0;
+            tp[i][0] = tp[i][1] = tp[i][2] = tp[i][3] = 0.0;
         }
     } else {
         for (Py_ssize_t i = 0; i < n; i++) in_area[i] = (unsigned char)hands_inside(w, i, relp[i]);
@@ -430,14 +432,18 @@ static PyObject *World_post(World *w, PyObject *args) {
                 done[i] = (has[i] && fin) ? w->w_task : 0.0;
             }
         for (Py_ssize_t i = 0; i < n; i++) {
-            double kern[3];
-            for (int r = 0; r < 3; r++) {
-                const double *d = relp[i][r];
+            /* Kernels: root, hand_l, hand_r (Eq. 3-4), then hand_l, hand_r again with the precision exponent. */
+            double kern[5];
+            for (int r = 0; r < 5; r++) {
+                const double *d = relp[i][r < 3 ? r : r - 2];
                 kern[r] = exp((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * w->neg_a[r]);
             }
-            for (int col = 0; col < 2; col++)
-                tp[i][col] = (kern[0] * w->term_w[col] + kern[1] * w->term_w[3 + col] + kern[2] * w->term_w[6 + col]) * open[i];
-            tp[i][2] = done[i];
+            for (int col = 0; col < 3; col++) {
+                double acc = 0.0;
+                for (int r = 0; r < 5; r++) acc += kern[r] * w->term_w[3 * r + col];
+                tp[i][col] = acc * open[i];
+            }
+            tp[i][3] = done[i];
         }
     }
     /* Falls: root too low or numerically unstable (NaN counts); contacts checked below. */
@@ -477,7 +483,7 @@ static PyObject *World_post(World *w, PyObject *args) {
     infos = PyList_New(n);
     if (!rewards || !infos) goto cleanup;
     for (Py_ssize_t i = 0; i < n; i++) {
-        PyObject *r = PyFloat_FromDouble(tp[i][0] + tp[i][1] + tp[i][2]);
+        PyObject *r = PyFloat_FromDouble(tp[i][0] + tp[i][1] + tp[i][2] + tp[i][3]);
         PyObject *info = make_info(w, i, tp[i]);
         if (!r || !info) { Py_XDECREF(r); Py_XDECREF(info); goto cleanup; }
         PyList_SET_ITEM(rewards, i, r);

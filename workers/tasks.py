@@ -19,10 +19,17 @@ class TaskRewardConfig:
     root_baseline_reward: float = 0.1  # r̂_L for the root term
     hand_baseline_m: float = 0.5  # L for the hands term [m]
     hand_baseline_reward: float = 0.1  # r̂_L for the hands term
+    # Hand precision (our extension; 0 = the paper's reward exactly): a second, narrow hands kernel that
+    # keeps pulling the hands toward the tie point once they are near it, where the L = 0.5 m term is flat.
+    w_precision: float = 0.0  # weight of the precision term, added to Eq. 2 beside w^r and w^h
+    precision_baseline_m: float = 0.1  # L for the precision term [m]
+    precision_baseline_reward: float = 0.1  # r̂_L for the precision term
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.w_task <= 1.0:
             raise ValueError(f"w_task must be in [0, 1] (ω^T + ω^I = 1), got {self.w_task}")
+        if self.w_precision < 0.0:
+            raise ValueError(f"w_precision must be >= 0, got {self.w_precision}")
 
     @property
     def w_imitation(self) -> float:
@@ -38,6 +45,11 @@ class TaskRewardConfig:
     def a_hand(self) -> float:
         """a_h = −ln(r̂_L) / L² (Eq. 5) [1/m²]."""
         return -math.log(self.hand_baseline_reward) / self.hand_baseline_m**2
+
+    @property
+    def a_precision(self) -> float:
+        """Exponent of the precision kernel, the same form as Eq. 5 [1/m²]."""
+        return -math.log(self.precision_baseline_reward) / self.precision_baseline_m**2
 
 
 @dataclass(frozen=True)
@@ -79,15 +91,19 @@ def task_reward_terms(
 ) -> dict[str, float]:
     """Weighted task-reward terms (Eq. 1-4): ω^T·R^T split by name. They sum to ω^T·R^T.
 
-    ``root`` (3,), ``hands`` (2, 3) and ``target`` (3,) are world positions [m].
+    ``root`` (3,), ``hands`` (2, 3) and ``target`` (3,) are world positions [m]. ``task_precision`` is
+    our narrow hands kernel (zero unless ``cfg.w_precision`` > 0), halved per hand like Eq. 3.
     """
     if finished:
-        return {"task_root": 0.0, "task_hands": 0.0, "task_done": cfg.w_task}
+        return {"task_root": 0.0, "task_hands": 0.0, "task_precision": 0.0, "task_done": cfg.w_task}
     target = np.asarray(target)
     r_root = math.exp(-cfg.a_root * float(np.sum((target - root) ** 2))) / 2.0
-    r_hands = float(np.sum(np.exp(-cfg.a_hand * np.sum((target - hands) ** 2, axis=1)) / 2.0))
+    d2 = np.sum((target - hands) ** 2, axis=1)
+    r_hands = float(np.sum(np.exp(-cfg.a_hand * d2)) / 2.0)
+    r_precision = float(np.sum(np.exp(-cfg.a_precision * d2)) / 2.0)
     return {
         "task_root": cfg.w_task * cfg.w_root * r_root,
         "task_hands": cfg.w_task * cfg.w_hands * r_hands,
+        "task_precision": cfg.w_task * cfg.w_precision * r_precision,
         "task_done": 0.0,
     }

@@ -82,11 +82,13 @@ class SiteWorld(ParallelEnv):  # type: ignore[misc]
         self._cycles = 0
         self._idle = np.zeros(n, dtype=bool)  # in_area with no work
         task = cfg.task
-        self._neg_a = -np.array([task.a_root, task.a_hand, task.a_hand])  # exp kernel of root, hand_l, hand_r
-        # (N, 3) kernels @ _term_w = [task_root, task_hands, 0] (Eq. 2-4, each kernel halved, weighted).
-        self._term_w = np.zeros((3, 3))
+        # exp kernels of root, hand_l, hand_r (Eq. 3-4), then hand_l, hand_r with the precision exponent
+        self._neg_a = -np.array([task.a_root, task.a_hand, task.a_hand, task.a_precision, task.a_precision])
+        # (5,) kernels @ _term_w = [task_root, task_hands, task_precision] (each kernel halved, weighted).
+        self._term_w = np.zeros((5, 3))
         self._term_w[0, 0] = task.w_task * task.w_root / 2.0
-        self._term_w[1:, 1] = task.w_task * task.w_hands / 2.0
+        self._term_w[1:3, 1] = task.w_task * task.w_hands / 2.0
+        self._term_w[3:5, 2] = task.w_task * task.w_precision / 2.0
         self._alloc_tasks()
         self._clear_tasks()
         self._kernel = self._make_kernel()
@@ -223,7 +225,7 @@ class SiteWorld(ParallelEnv):  # type: ignore[misc]
         self._fallen[:] = False
         self.agents = self.possible_agents[:]
         obs = self._observe(self._idle)
-        infos = {a: self._info(i, [], (0.0, 0.0, 0.0), False) for i, a in enumerate(self.agents)}
+        infos = {a: self._info(i, [], (0.0, 0.0, 0.0, 0.0), False) for i, a in enumerate(self.agents)}
         return {a: obs[i] for i, a in enumerate(self.agents)}, infos
 
     def step(
@@ -412,7 +414,9 @@ class SiteWorld(ParallelEnv):  # type: ignore[misc]
             "area": j,
             "progress": float(self._progress[j]),
             "in_area": in_area,
-            "reward_terms": {"task_root": terms[0], "task_hands": terms[1], "task_done": terms[2]},
+            "reward_terms": {
+                "task_root": terms[0], "task_hands": terms[1], "task_precision": terms[2], "task_done": terms[3],
+            },  # fmt: skip
             "events": events,
         }
 

@@ -23,9 +23,10 @@ given the ``rng`` passed to ``setup`` (no global seeding).
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -38,9 +39,11 @@ if TYPE_CHECKING:
 
 Point = tuple[float, float]
 
+# Orders, timings and reports are NamedTuples (immutable, ~4x cheaper to build than frozen dataclasses):
+# a surrogate run builds several per task.
 
-@dataclass(frozen=True)
-class WalkOrder:
+
+class WalkOrder(NamedTuple):
     """Walk ``worker`` along ``path`` to the area ``area_id``."""
 
     worker: WorkerSpec  # who walks
@@ -49,8 +52,7 @@ class WalkOrder:
     length_m: float  # path length [m]
 
 
-@dataclass(frozen=True)
-class TieOrder:
+class TieOrder(NamedTuple):
     """Tie all ties of ``area`` (step in, lower, tie, rise)."""
 
     worker: WorkerSpec  # who ties
@@ -60,8 +62,7 @@ class TieOrder:
 Order = WalkOrder | TieOrder
 
 
-@dataclass(frozen=True)
-class TaskTiming:
+class TaskTiming(NamedTuple):
     """Working time of one tie order by phase [s] (pauses excluded)."""
 
     approach_s: float  # stepping in to the tie point [s]
@@ -74,8 +75,7 @@ class TaskTiming:
         return self.approach_s + self.lower_s + self.tie_s + self.rise_s
 
 
-@dataclass(frozen=True)
-class Report:
+class Report(NamedTuple):
     """Something an executor observed: an order completed, progress, a conflict, an incident."""
 
     t_s: float  # when [s]
@@ -89,8 +89,7 @@ class Report:
     y: float = float("nan")
 
 
-@dataclass(frozen=True)
-class Advance:
+class Advance(NamedTuple):
     """Result of :meth:`Executor.advance`."""
 
     t_s: float  # time reached (≤ until); completions happened exactly then
@@ -124,6 +123,14 @@ class Executor(ABC):
     @abstractmethod
     def resume(self, t_s: float, worker: str) -> None:
         """Continue ``worker``'s paused order at ``t_s`` (no-op if none)."""
+
+    def next_completion_s(self) -> float:
+        """A lower bound of the next completion time [s] (−inf: unknown, the scheduler calls ``advance``).
+
+        When it is later than the scheduler's next own event, ``advance`` would return nothing and the
+        scheduler skips the call; an executor that reports things between completions keeps −inf.
+        """
+        return -math.inf
 
     def meta(self) -> dict[str, object]:
         """Provenance for RunResult.meta (e.g. calibration sources)."""

@@ -23,6 +23,7 @@ import numpy as np
 from site_abs.calibration import LEVELS, PHASES, Calibration, HeightPoint, load_calibration
 from site_abs.events import PostureExposure
 from site_abs.executors.base import Advance, Executor, Order, Report, TaskTiming, TieOrder
+from site_abs.executors.uniforms import UniformStream
 
 if TYPE_CHECKING:
     from site_abs.scenario import Scenario
@@ -30,6 +31,9 @@ if TYPE_CHECKING:
 
 
 _LEVELS = np.asarray(LEVELS)
+
+#: Posture of a tie order by phase: (duration [s], share trunk > 20°, share trunk > 60°, knee [deg]).
+PhasePosture = tuple[tuple[float, float, float, float], ...]
 
 
 def _ppf(q: list[float], u: float) -> float:
@@ -75,7 +79,7 @@ class _Active:
     seg_start: float  # start of the current segment [s] (NaN while paused)
     version: int  # heap entry validity
     timing: TaskTiming | None = None
-    phase_posture: tuple[tuple[float, float, float, float], ...] = ()  # (duration, gt20, gt60, knee) per phase
+    phase_posture: PhasePosture = ()  # (duration, gt20, gt60, knee) per phase
 
 
 @dataclass
@@ -84,7 +88,7 @@ class SurrogateExecutor(Executor):
 
     name: str = "surrogate"
     walk_label: str = "walk:surrogate"
-    _rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0), repr=False)
+    _u: UniformStream = field(default_factory=lambda: UniformStream(np.random.default_rng(0)), repr=False)
     _cal: dict[str, Calibration] = field(default_factory=dict, repr=False)  # worker id -> calibration
     _by_height: dict[tuple[int, float], _Sampler] = field(default_factory=dict, repr=False)
     _heap: list[tuple[float, int, str, int]] = field(default_factory=list, repr=False)
@@ -94,7 +98,7 @@ class SurrogateExecutor(Executor):
     _sources: dict[str, str] = field(default_factory=dict, repr=False)
 
     def setup(self, scenario: Scenario, planner: PathPlanner, rng: np.random.Generator) -> None:
-        self._rng = rng
+        self._u = UniformStream(rng)  # the same numbers as rng.random() draw by draw, fetched in blocks
         cache: dict[Path, Calibration] = {}
         for w in scenario.crew:
             if w.skill_dir not in cache:
@@ -117,38 +121,42 @@ class SurrogateExecutor(Executor):
             self._by_height[key] = smp
         return smp
 
-    def _tie_timing(self, order: TieOrder) -> tuple[TaskTiming, tuple[tuple[float, float, float, float], ...]]:
+    def walk_time(self, worker: str, length_m: float) -> float:
+        """Time to walk ``length_m`` [s], at a speed drawn from ``worker``'s calibration."""
+        return length_m / _ppf(self._walk_q[worker], self._u.one())
+
+    def tie_timing(self, order: TieOrder) -> tuple[TaskTiming, PhasePosture]:
+        """Phase times of a tie order drawn from the calibration at its height, and its phase posture."""
         area = order.area
         smp = self._sampler(order.worker.id, area.height_m)
-        # One draw of 4 + ties uniforms per task, always, so the stream does not depend on the shapes.
-        draw = self._rng.random(4 + area.ties)
-        u = draw[:4].tolist()
-        approach = _ppf(smp.approach, u[0])
-        lower = _ppf(smp.lower, u[1])
-        rise = _ppf(smp.rise, u[2])
-        setup = _ppf(smp.setup, u[3])
+        # 4 + ties uniforms per task, always, so the stream does not depend on the shapes.
+        u0, u1, u2, u3 = self._u.take(4)
+        approach = _ppf(smp.approach, u0)
+        lower = _ppf(smp.lower, u1)
+        rise = _ppf(smp.rise, u2)
+        setup = _ppf(smp.setup, u3)
         if smp.factor_const is not None:
+            self._u.take(area.ties)
             factors = smp.factor_const * area.ties
         elif area.ties <= 8:
-            factors = sum(_ppf(smp.factor, v) for v in draw[4:].tolist())
+            f = smp.factor
+            factors = sum(_ppf(f, v) for v in self._u.take(area.ties))
         else:
-            factors = float(np.interp(draw[4:], _LEVELS, smp.factor_arr).sum())
+            factors = float(np.interp(self._u.take_array(area.ties), _LEVELS, smp.factor_arr).sum())
         tie = setup + order.worker.tool.seconds_per_unit(area.kind) * factors
-        timing = TaskTiming(approach, lower, tie, rise)
         pp = smp.posture
         post = ((approach, *pp["approach"]), (lower, *pp["lower"]), (tie, *pp["tie"]), (rise, *pp["rise"]))
-        return timing, post
+        return TaskTiming(approach, lower, tie, rise), post
 
     # --- protocol -------------------------------------------------------------------------------
 
     def begin(self, t_s: float, order: Order) -> None:
         wid = order.worker.id
         if isinstance(order, TieOrder):
-            timing, post = self._tie_timing(order)
+            timing, post = self.tie_timing(order)
             act = _Active(order, timing.total_s, 0.0, t_s, 0, timing, post)
         else:
-            speed = _ppf(self._walk_q[wid], float(self._rng.random()))
-            act = _Active(order, order.length_m / speed, 0.0, t_s, 0)
+            act = _Active(order, self.walk_time(wid, order.length_m), 0.0, t_s, 0)
         prev = self._active.get(wid)
         act.version = (prev.version + 1) if prev is not None else 0
         self._active[wid] = act
@@ -157,6 +165,10 @@ class SurrogateExecutor(Executor):
     def _push(self, t_end: float, wid: str, version: int) -> None:
         heapq.heappush(self._heap, (t_end, self._seq, wid, version))
         self._seq += 1
+
+    def next_completion_s(self) -> float:
+        """The earliest heap entry (stale entries only make it earlier, so it is a lower bound)."""
+        return self._heap[0][0] if self._heap else math.inf
 
     def advance(self, t_s: float, until_s: float) -> Advance:
         heap, active = self._heap, self._active
@@ -206,23 +218,29 @@ class SurrogateExecutor(Executor):
         if act.order.worker.kind == "robot":  # no human body, no posture exposure
             return
         w0 = act.done_s
-        w1 = min(act.work_s, w0 + (t_s - act.seg_start))
-        acc = [0.0, 0.0, 0.0]
-        span = 0.0
-        p0 = 0.0
-        for dur, g20, g60, knee in act.phase_posture:
-            p1 = p0 + dur
-            ov = min(p1, w1) - max(p0, w0)
-            if ov > 0:
-                acc[0] += ov * g20
-                acc[1] += ov * g60
-                acc[2] += ov * knee
-                span += ov
-            p0 = p1
-        if span <= 0:
+        shares = segment_posture(act.phase_posture, w0, min(act.work_s, w0 + (t_s - act.seg_start)))
+        if shares is None:
             return
         area = act.order.area
-        self.postures.append(PostureExposure(
-            worker=act.order.worker.id, area=area.id, height_m=area.height_m, start_s=act.seg_start, end_s=t_s,
-            share_trunk_gt20=acc[0] / span, share_trunk_gt60=acc[1] / span, mean_knee_flexion_deg=acc[2] / span,
-        ))
+        self.postures.append(PostureExposure(act.order.worker.id, area.id, area.height_m, act.seg_start, t_s, *shares))
+
+
+def segment_posture(phase_posture: PhasePosture, w0: float, w1: float) -> tuple[float, float, float] | None:
+    """Duration-weighted (share > 20°, share > 60°, knee [deg]) over working time [w0, w1] of a tie order.
+
+    None when the span covers no phase time.
+    """
+    g20 = g60 = knee = span = 0.0
+    p0 = 0.0
+    for dur, a, b, c in phase_posture:
+        p1 = p0 + dur
+        ov = (p1 if p1 < w1 else w1) - (p0 if p0 > w0 else w0)
+        if ov > 0:
+            g20 += ov * a
+            g60 += ov * b
+            knee += ov * c
+            span += ov
+        p0 = p1
+    if span <= 0:
+        return None
+    return g20 / span, g60 / span, knee / span

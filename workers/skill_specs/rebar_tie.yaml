@@ -9,10 +9,15 @@ residual_scale: 0.4        # arms [rad per unit action]
 residual_scale_trunk: 0.15
 residual_scale_legs: 0.1
 residual_scale_ankles: 0.05  # stiff ankles: exploration noise there topples the worker
-start_phase: lower       # episodes start stepped in, at the work position (the approach walk is the executor's)      # rad per unit action
-reward: {w_task: 0.5, w_root: 0.5, w_hands: 0.5}
+start_phase: lower       # episodes start stepped in, at the work position (the approach walk is the executor's)
+reward:                  # Eq. 1-5 of the paper, plus a narrow hands kernel (w_precision; 0 = paper exactly)
+  w_task: 0.5
+  w_root: 0.5
+  w_hands: 0.5
+  w_precision: 0.25       # at most 0.125 + 0.25 + 0.125 = ω^T before the tie is done, as after it
+  precision_m: 0.12       # r̂_L = 0.1 at the work-area edge: pulls the hands in where the L = 0.5 m term is flat
 demonstrations:
   synthetic: {heights: [0.1, 0.5, 0.8, 1.2, 1.5], per_height: 10, seed: 0}
   clips: []               # extra clip files or dataset folders (e.g. imported BVH), relative to this file
 reference: {heights: [0.1, 0.5, 0.8, 1.2, 1.5]}  # canonical demonstrator clips blended per height
-preset: fast
+preset: fast4

@@ -32,6 +32,8 @@ class _Reward(BaseModel):
     w_task: float = Field(0.5, ge=0, le=1)
     w_root: float = Field(0.5, ge=0)
     w_hands: float = Field(0.5, ge=0)
+    w_precision: float = Field(0.0, ge=0)  # narrow hands kernel (L = precision_m); 0 = the paper's reward
+    precision_m: float = Field(0.1, gt=0)
 
 
 class _Reference(BaseModel):
@@ -127,7 +129,13 @@ def load_skill_spec(path: str | Path) -> SkillSpec:
         residual_scale_trunk=s.residual_scale_trunk,
         residual_scale_legs=s.residual_scale_legs,
         residual_scale_ankles=s.residual_scale_ankles,
-        reward=TaskRewardConfig(w_task=s.reward.w_task, w_root=s.reward.w_root, w_hands=s.reward.w_hands),
+        reward=TaskRewardConfig(
+            w_task=s.reward.w_task,
+            w_root=s.reward.w_root,
+            w_hands=s.reward.w_hands,
+            w_precision=s.reward.w_precision,
+            precision_baseline_m=s.reward.precision_m,
+        ),
     )
     syn = s.demonstrations.synthetic
     clips = tuple((path.parent / c).resolve() for c in s.demonstrations.clips)
