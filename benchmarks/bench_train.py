@@ -19,7 +19,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from stable_baselines3 import PPO  # noqa: E402
-from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize  # noqa: E402
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize  # noqa: E402
 
 from workers.training.discriminator import DiscriminatorTrainer  # noqa: E402
 from workers.training.gail import DiscriminatorUpdateCallback, GAILRewardWrapper  # noqa: E402
@@ -27,7 +27,7 @@ from workers.training.presets import get_preset  # noqa: E402
 from workers.training.spec import load_skill_spec  # noqa: E402
 
 
-def run(gail: bool, steps: int, preset_name: str, n_envs: int | None = None) -> float:
+def run(gail: bool, steps: int, preset_name: str, n_envs: int | None = None, vec: str = "dummy") -> float:
     torch.set_num_threads(1)
     spec = load_skill_spec("workers/skill_specs/rebar_tie.yaml")
     preset = get_preset(preset_name)
@@ -35,7 +35,8 @@ def run(gail: bool, steps: int, preset_name: str, n_envs: int | None = None) -> 
         ppo = dataclasses.replace(preset.ppo, n_envs=n_envs, n_steps=preset.ppo.n_steps * preset.ppo.n_envs // n_envs)
         preset = dataclasses.replace(preset, ppo=ppo)
     adapter = dataclasses.replace(spec, synthetic_per_height=2).make_adapter()
-    base = DummyVecEnv(adapter.env_fns(preset, 0))
+    fns = adapter.env_fns(preset, 0)
+    base = DummyVecEnv(fns) if vec == "dummy" else SubprocVecEnv(fns, start_method="forkserver")
     callback = None
     if gail:
         trainer = DiscriminatorTrainer(adapter.disc_rows(), preset.disc, np.random.default_rng(0))
@@ -57,9 +58,10 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=16384)
     ap.add_argument("--preset", default="fast")
     ap.add_argument("--n-envs", type=int, default=None, help="override the preset's env count")
+    ap.add_argument("--vec", choices=["dummy", "subproc"], default="dummy", help="VecEnv: one process or one per env")
     args = ap.parse_args()
-    ppo = run(False, args.steps, args.preset, args.n_envs)
-    gail = run(True, args.steps, args.preset, args.n_envs)
+    ppo = run(False, args.steps, args.preset, args.n_envs, args.vec)
+    gail = run(True, args.steps, args.preset, args.n_envs, args.vec)
     print(f"| run | samples/s |\n|---|---|\n| PPO (task reward only) | {ppo:.0f} |\n| GAIL (PPO + D) | {gail:.0f} |")
     print(f"GAIL / PPO throughput ratio: {gail / ppo:.2f}")
 

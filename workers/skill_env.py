@@ -87,6 +87,7 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
         ok = np.array([self.model.geom_bodyid[g] in self.idx.ground_ok_bodies for g in range(self.model.ngeom)])
         self._bad_ground_geom = ~ok
         self._bad_ground_geom[self._floor] = False
+        self._bad_ground: list[bool] = self._bad_ground_geom.tolist()  # the same, for the per-step loop
         self._ranges = joint_ranges()
         self._residual_scales = self.cfg.residual_scales
         self._hand_sites = np.array([self.idx.sites["hand_l"], self.idx.sites["hand_r"]])
@@ -189,7 +190,9 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
         root = self.data.xpos[self.idx.root_body]
         terms = task_reward_terms(root, hands, np.asarray(self.area.center), finished, self.cfg.reward)
         reward = float(sum(terms.values()))
-        unstable = not np.all(np.isfinite(self.data.qpos)) or float(np.max(np.abs(self.data.qvel))) > 200.0
+        qpos, qvel = self.data.qpos, self.data.qvel
+        # qpos·qpos is finite iff every entry is; max |qvel| without a temporary (NaN stays "not > 200").
+        unstable = not math.isfinite(float(qpos @ qpos)) or max(float(qvel.max()), -float(qvel.min())) > 200.0
         self.fallen = unstable or self._has_fallen()
         truncated = (not self.fallen) and self.t >= self._episode_end - 1e-9
         upright = float(root[2]) > self.cfg.upright_height
@@ -199,7 +202,7 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
             "in_area": self.in_area,
             "fallen": self.fallen,
             "t": self.t,
-            "hand_dist": float(np.max(np.linalg.norm(hands - np.asarray(self.area.center), axis=1))),
+            "hand_dist": _farther_hand_distance(hands, self.area.center),
         }
         if self.fallen or truncated:
             info["is_success"] = bool(finished and upright and not self.fallen)
@@ -212,15 +215,22 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
         n = self.data.ncon
         if n == 0:
             return False
-        geoms = self.data.contact.geom[:n]
-        on_floor = (geoms[:, 0] == self._floor) | (geoms[:, 1] == self._floor)
-        other = np.where(geoms[:, 0] == self._floor, geoms[:, 1], geoms[:, 0])
-        return bool(np.any(self._bad_ground_geom[other[on_floor]]))
+        floor, bad = self._floor, self._bad_ground
+        for g0, g1 in self.data.contact.geom[:n].tolist():  # a handful of contacts: a loop beats numpy
+            if (g0 == floor and bad[g1]) or (g1 == floor and bad[g0]):
+                return True
+        return False
 
     def _obs(self) -> np.ndarray:
         ref = self.reference
         phase = self.t / ref.duration if ref is not None else 0.0
         return observation(self.data, self.idx, np.asarray(self.area.center), self.progress, self.in_area, phase)
+
+
+def _farther_hand_distance(hands: np.ndarray, center: tuple[float, float, float]) -> float:
+    """Distance of the farther hand from ``center`` [m] (hands (2, 3))."""
+    cx, cy, cz = center
+    return max(math.sqrt((x - cx) ** 2 + (y - cy) ** 2 + (z - cz) ** 2) for x, y, z in hands.tolist())
 
 
 def residual_to_target(

@@ -75,8 +75,18 @@ def points_in_area(points: np.ndarray, area: WorkArea) -> np.ndarray:
 
 
 def hands_in_area(hands: np.ndarray, area: WorkArea) -> bool:
-    """True when both hands (2, 3) [m] are inside the work area (the paper's 'working' condition)."""
-    return bool(np.all(points_in_area(hands, area)))
+    """True when both hands (2, 3) [m] are inside the work area (the paper's 'working' condition).
+
+    The same test as :func:`points_in_area`, in scalar maths: it runs every control step of training.
+    """
+    c, s = math.cos(area.yaw), math.sin(area.yaw)
+    cx, cy, cz = area.center
+    hx, hy, hz = area.half_size
+    for x, y, z in hands.tolist():
+        dx, dy = x - cx, y - cy
+        if abs(c * dx + s * dy) > hx or abs(-s * dx + c * dy) > hy or abs(z - cz) > hz:
+            return False
+    return True
 
 
 def advance_progress(progress: float, working: bool, dt: float, area: WorkArea) -> float:
@@ -96,11 +106,13 @@ def task_reward_terms(
     """
     if finished:
         return {"task_root": 0.0, "task_hands": 0.0, "task_precision": 0.0, "task_done": cfg.w_task}
-    target = np.asarray(target)
-    r_root = math.exp(-cfg.a_root * float(np.sum((target - root) ** 2))) / 2.0
-    d2 = np.sum((target - hands) ** 2, axis=1)
-    r_hands = float(np.sum(np.exp(-cfg.a_hand * d2)) / 2.0)
-    r_precision = float(np.sum(np.exp(-cfg.a_precision * d2)) / 2.0)
+    # Scalar maths (this runs every control step of training); the same formulas as Eq. 3-4.
+    tx, ty, tz = (float(v) for v in target)
+    rx, ry, rz = (float(v) for v in root)
+    r_root = math.exp(-cfg.a_root * ((tx - rx) ** 2 + (ty - ry) ** 2 + (tz - rz) ** 2)) / 2.0
+    d2 = [(tx - x) ** 2 + (ty - y) ** 2 + (tz - z) ** 2 for x, y, z in np.asarray(hands).tolist()]
+    r_hands = sum(math.exp(-cfg.a_hand * d) for d in d2) / 2.0
+    r_precision = sum(math.exp(-cfg.a_precision * d) for d in d2) / 2.0 if cfg.w_precision else 0.0
     return {
         "task_root": cfg.w_task * cfg.w_root * r_root,
         "task_hands": cfg.w_task * cfg.w_hands * r_hands,

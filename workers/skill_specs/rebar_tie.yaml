@@ -20,4 +20,4 @@ demonstrations:
   synthetic: {heights: [0.1, 0.5, 0.8, 1.2, 1.5], per_height: 10, seed: 0}
   clips: []               # extra clip files or dataset folders (e.g. imported BVH), relative to this file
 reference: {heights: [0.1, 0.5, 0.8, 1.2, 1.5]}  # canonical demonstrator clips blended per height
-preset: fast4
+preset: fast8

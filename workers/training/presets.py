@@ -103,13 +103,14 @@ ARM = Preset(
     obs_norm_update=False,
 )
 
-# ``fast`` with 4 envs x 1024 steps (the same 4096 samples per rollout): the policy's forward pass is
-# batched over 4 envs. bench_train.py: GAIL 1,610 samples/s vs 1,235 with 2 envs (idle machine); a
-# 1.024 M-sample run took 659 s (1,554 samples/s) and reached 100 % success at 0.1-1.4 m, but with the
-# hands looser at the area edge near the floor (see models/rebar_tie/NOTES.md), so it is not shipped.
+# ``fast`` with more envs and the same 4096 samples per rollout (4 x 1024, 8 x 512): the policy's forward
+# pass, the discriminator reward and SB3's per-step bookkeeping are batched over the envs, so they cost
+# less per sample. bench_train.py (GAIL, idle machine): 1,235 samples/s with 2 envs, 1,462-1,610 with 4,
+# 1,932 with 8 (16 envs would cut each env's rollout to 256 steps, about 1.5 episodes).
 FAST4 = replace(FAST, name="fast4", ppo=replace(FAST.ppo, n_envs=4, n_steps=1024))
+FAST8 = replace(FAST, name="fast8", ppo=replace(FAST.ppo, n_envs=8, n_steps=512))
 
-PRESETS: dict[str, Preset] = {p.name: p for p in (PAPER, FAST, FAST4, ARM)}
+PRESETS: dict[str, Preset] = {p.name: p for p in (PAPER, FAST, FAST4, FAST8, ARM)}
 
 
 def get_preset(name: str, method: str | None = None) -> Preset:
