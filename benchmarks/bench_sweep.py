@@ -1,6 +1,6 @@
 """Sweep scaling: the same sweep on 1 and on 2 local processes; efficiency = T1 / (2 T2).
 
-    OMP_NUM_THREADS=1 python benchmarks/bench_sweep.py [--side 30] [--runs 24] [--workers 1 2] [--repeat 2]
+    OMP_NUM_THREADS=1 python benchmarks/bench_sweep.py [--side 30] [--runs 120] [--workers 1 2] [--repeat 2]
 
 The sweep is ``site-abs sweep``'s code path (:func:`site_abs.sweep.plan_sweep`, :func:`run_sweep` on a
 :class:`LocalBackend`, each run stored in ``runs/``; no HTML report), over a generated slab of
@@ -88,7 +88,8 @@ def timed_control(n: int, seconds: float, workers: int) -> float:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--side", type=int, default=30, help="slab side [m] (2 x side^2 areas)")
-    ap.add_argument("--runs", type=int, default=24, help="runs in the sweep (4 crew sizes x runs/4 replications)")
+    ap.add_argument("--runs", type=int, default=120,
+                    help="runs in the sweep (4 crew sizes x runs/4 replications; 120 = the issue's 30 replications)")
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--skill", type=Path, default=ROOT / "models" / "rebar_tie")
     ap.add_argument("--repeat", type=int, default=2)

@@ -22,11 +22,12 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
-
-import pandas as pd
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from workers.atomic import atomic_path, write_bytes, write_text
+
+if TYPE_CHECKING:  # pandas is imported where a table is built: a sweep worker never needs it (~0.25 s)
+    import pandas as pd
 
 #: Every event kind the log may contain.
 EVENT_KINDS: tuple[str, ...] = (
@@ -129,6 +130,8 @@ class RunResult:
 
 def events_to_frame(events: Iterable[Event]) -> pd.DataFrame:
     """The event log as a table with columns :data:`EVENT_COLUMNS` (dtypes fixed)."""
+    import pandas as pd
+
     cols: dict[str, list[Any]] = {c: [] for c in EVENT_COLUMNS}
     for ev in events:
         for c in EVENT_COLUMNS:
@@ -176,6 +179,8 @@ def write_events(events: Iterable[Event], out_dir: str | Path) -> tuple[Path, Pa
 
 def read_events(path: str | Path) -> list[Event]:
     """Read ``events.parquet`` or ``events.csv`` back into events."""
+    import pandas as pd
+
     path = Path(path)
     if path.suffix == ".parquet":
         frame = pd.read_parquet(path)

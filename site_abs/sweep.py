@@ -24,7 +24,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from site_abs.compare import replication_seeds
 from site_abs.limits import check_sweep_size
 from site_abs.sweep_grid import Axis, GridPoint, grid_points, parse_axis
 from workers.errors import ConfigError
@@ -90,6 +89,7 @@ def plan_sweep(path: str | Path, vary: Sequence[str], replications: int | None =
 
     ``replications`` defaults to the scenario's own ``replications``. Raises ConfigError/ScenarioError.
     """
+    from site_abs.compare import replication_seeds  # scipy.stats behind it: keep it out of the workers
     from site_abs.scenario import apply_overrides, load_scenario
 
     path = Path(path)

@@ -86,7 +86,9 @@ class RunStore:
             "metrics": outcome.metrics,
         }
         p = self.path_of(job)
-        write_text(p, json.dumps(rec, indent=1, sort_keys=True, allow_nan=False) + "\n")
+        # Compact: json's C encoder. An indented dump goes through the pure-Python encoder, which took
+        # ~60 % of the parent's CPU in a sweep (benchmarks/bench_sweep.py) and competed with the workers.
+        write_text(p, json.dumps(rec, sort_keys=True, separators=(",", ":"), allow_nan=False) + "\n")
         return p
 
     def write_manifest(self, manifest: dict[str, Any]) -> Path:
