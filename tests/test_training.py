@@ -13,6 +13,8 @@ from workers.errors import ConfigError, ModelFileError
 from workers.skills import Skill
 from workers.training.presets import get_preset
 from workers.training.spec import load_skill_spec
+
+ROOT = Path(__file__).resolve().parents[1]
 from workers.training.trainer import TrainRequest, train
 
 TINY = """
@@ -43,6 +45,21 @@ def test_spec_errors_name_file_and_field(tmp_path: Path) -> None:
         load_skill_spec(bad)
     with pytest.raises(ConfigError, match="unknown preset"):
         get_preset("nope")
+
+
+def test_env_count_presets_keep_the_fast_recipe() -> None:
+    """fast4/fast8 change only how the 4096 samples per rollout are split over envs."""
+    import dataclasses
+
+    fast = get_preset("fast")
+    for name, n in (("fast4", 4), ("fast8", 8)):
+        p = get_preset(name)
+        assert p.ppo.n_envs == n and p.ppo.n_envs * p.ppo.n_steps == fast.ppo.n_envs * fast.ppo.n_steps
+        same = dataclasses.replace(p, name="fast", ppo=dataclasses.replace(p.ppo, n_envs=fast.ppo.n_envs,
+                                                                        n_steps=fast.ppo.n_steps))
+        assert same == fast
+    spec = load_skill_spec(ROOT / "workers" / "skill_specs" / "rebar_tie.yaml")
+    assert spec.preset == "fast8" and spec.env.reward.w_precision == 0.25
 
 
 def test_bc_gail_trains_checkpoints_and_loads(tiny_spec: Path, tmp_path: Path) -> None:
