@@ -227,7 +227,8 @@ class SimPyModel:
                 self.set_state(w, "walking", a.id)
                 self.emit("depart", w.id, a.id, w.x, w.y, length, "walk:surrogate")
                 t0 = env.now
-                yield from self.work(w, sampler.walk_time(w.id, length), "walking")
+                walk_s = sampler.walk_time(w.id, sampler.walk_length(w.id, a.id, path))
+                yield from self.work(w, walk_s, "walking")
                 w.x, w.y = path[-1]
                 self.emit("arrive", w.id, a.id, w.x, w.y, env.now - t0, "walk:surrogate")
             self.set_state(w, "working", a.id)

@@ -21,7 +21,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from site_abs.calibration import PHASES, Calibration, Dist, HeightPoint, PhaseModel, PostureStats
-from site_abs.executors.tying import TieJob, batched_actions, obs_array, posture, set_contacts
+from site_abs.executors.tying import (
+    TieJob,
+    batched_actions,
+    obs_array,
+    placed_qpos,
+    posture,
+    set_contacts,
+    start_time,
+)
 from site_abs.walking import GaitConfig, Polyline, gait_qpos
 from workers.errors import ConfigError
 from workers.observation import OBS_DIM
@@ -153,7 +161,7 @@ def fit_calibration(skill: Skill, rollouts: list[Rollout], gait: GaitConfig, met
         phases["lower"] = PhaseModel(Dist.fit([r.lower_s for r in ok]), _mean_posture(ok, "lower"))
         phases["rise"] = PhaseModel(Dist.fit([r.rise_s for r in ok]), _mean_posture(ok, "rise"))
         factor = Dist.fit([r.tie_s / skill.env_config.work_s for r in ok])
-        points.append(HeightPoint(float(h), len(ok), {p: phases[p] for p in PHASES}, factor))
+        points.append(HeightPoint(float(h), len(ok), {p: phases[p] for p in PHASES}, factor, start_offset(skill, h)))
     speed = gait_speed(gait, skill.env_config.control_dt)
     return Calibration(
         skill=skill.name, source="physics", heights=tuple(points), walking_speed_mps=Dist.constant(speed),
@@ -165,6 +173,17 @@ def fit_calibration(skill: Skill, rollouts: list[Rollout], gait: GaitConfig, met
               "note": "tie_factor = tying time / work_s (hands-in-area time of one nominal tie); set-up 0; "
                       "approach 0 (the executor's walk ends in the start pose)"},
     )
+
+
+def start_offset(skill: Skill, height_m: float) -> tuple[float, float]:
+    """Root of the skill's start pose relative to the tie point, heading frame (x forward, y left) [m].
+
+    The physics executor's walk ends at this pose (``placed_qpos`` at the start phase), so the surrogate
+    walks there too.
+    """
+    ref = skill.library.reference(round(float(height_m), 3), skill.env_config.control_dt)
+    q = placed_qpos(ref, start_time(skill, ref), (0.0, 0.0), 0.0)
+    return float(q[0]), float(q[1])
 
 
 def _mean_posture(rs: list[Rollout], phase: str) -> PostureStats:

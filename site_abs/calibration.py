@@ -111,6 +111,9 @@ class HeightPoint:
     n_samples: int  # clips / rollouts fitted at this height
     phases: dict[str, PhaseModel]  # PHASES -> model
     tie_factor: Dist  # per-tie time / nominal per-tie time [1]
+    # Where the worker stands to work: its root at the skill's start pose relative to the tie point, in
+    # the frame of its heading (x forward, y left) [m]. A walk ends there, not on the tie point.
+    start_offset_m: tuple[float, float] = (0.0, 0.0)
 
     def mix(self, other: HeightPoint, w: float) -> HeightPoint:
         return HeightPoint(
@@ -119,6 +122,8 @@ class HeightPoint:
             phases={p: PhaseModel(self.phases[p].duration_s.mix(other.phases[p].duration_s, w),
                                   self.phases[p].posture.mix(other.phases[p].posture, w)) for p in PHASES},
             tie_factor=self.tie_factor.mix(other.tie_factor, w),
+            start_offset_m=((1.0 - w) * self.start_offset_m[0] + w * other.start_offset_m[0],
+                            (1.0 - w) * self.start_offset_m[1] + w * other.start_offset_m[1]),
         )
 
 
@@ -297,6 +302,7 @@ def calibration_to_dict(cal: Calibration) -> dict[str, Any]:
         "walking_speed_mps": dist(cal.walking_speed_mps), "walking_speed_source": cal.walking_speed_source,
         "heights": [
             {"height_m": hp.height_m, "n_samples": hp.n_samples, "tie_factor": dist(hp.tie_factor),
+             "start_offset_m": list(hp.start_offset_m),
              "phases": {p: {"duration_s": dist(m.duration_s), "posture": {
                  "share_trunk_gt20": m.posture.share_trunk_gt20, "share_trunk_gt60": m.posture.share_trunk_gt60,
                  "mean_knee_flexion_deg": m.posture.mean_knee_flexion_deg}} for p, m in hp.phases.items()}}
@@ -355,7 +361,10 @@ def _height_from(h: Any, i: int) -> HeightPoint:
     factor = _dist_from(h["tie_factor"], f"heights[{i}].tie_factor")
     if factor.quantiles[0] <= 0:
         raise ValueError(f"heights[{i}].tie_factor must be > 0")
-    return HeightPoint(float(h["height_m"]), int(h["n_samples"]), phases, factor)
+    off = h.get("start_offset_m", (0.0, 0.0))  # absent in files written before it existed: stand on the point
+    if len(off) != 2 or not all(math.isfinite(float(v)) and abs(float(v)) <= 3.0 for v in off):
+        raise ValueError(f"heights[{i}].start_offset_m: expected [x, y] within 3 m of the tie point")
+    return HeightPoint(float(h["height_m"]), int(h["n_samples"]), phases, factor, (float(off[0]), float(off[1])))
 
 
 def save_calibration(cal: Calibration, folder: str | Path) -> Path:

@@ -140,6 +140,7 @@ def _executor_for(cal: Calibration, tmp_path: Path, rate: float = 12.0):
 
     class _Sc:  # the only scenario fields the surrogate reads
         crew = (worker,)
+        areas = (_area(ties=1),)
 
     ex = SurrogateExecutor()
     ex.setup(_Sc(), None, np.random.default_rng(3))  # type: ignore[arg-type]
@@ -193,3 +194,48 @@ def test_pause_keeps_the_remaining_work(tmp_path: Path) -> None:
     first, second = ex.postures
     assert (first.start_s, first.end_s) == (0.0, 25.0) and first.share_trunk_gt20 == pytest.approx(5 / 25)
     assert (second.start_s, second.end_s) == (1000.0, 1015.0) and second.share_trunk_gt60 == pytest.approx(5 / 15)
+
+
+def test_walk_ends_at_the_standing_point_of_the_start_pose(tmp_path: Path) -> None:
+    """The surrogate walks the physics executor's walk: stand -> inner path vertices -> standing point."""
+    from site_abs.executors.base import WalkOrder
+
+    post = PostureStats(0.0, 0.0, 0.0)
+    phases = {p: PhaseModel(Dist.constant(1.0), post) for p in ("approach", "lower", "tie", "rise")}
+    cal = Calibration("s", "test", (HeightPoint(0.5, 1, phases, Dist.constant(1.0), (-0.4, 0.1)),),
+                      Dist.constant(0.5), "x")  # 0.5 m/s
+    ex, worker = _executor_for(cal, tmp_path)
+    # The area "a" is at (1, 1). Path from (0, 1) straight east: heading 0, stand 0.4 m short and 0.1 m left.
+    ex.begin(0.0, WalkOrder(worker, "a", ((0.0, 1.0), (1.0, 1.0)), 1.0))
+    adv = ex.advance(0.0, math.inf)
+    assert adv.t_s == pytest.approx(math.hypot(0.6, 0.1) / 0.5)
+    # The next walk starts from that standing point, not from the area centre, and turns with the path.
+    ex.begin(10.0, WalkOrder(worker, "a", ((1.0, 1.0), (1.0, 3.0), (1.0, 1.0)), 4.0))
+    stand = (0.6, 1.1)
+    goal = (1.1, 1.4)  # heading south (-pi/2): forward is (0, -1), left is (1, 0); 0.4 back, 0.1 left
+    want = math.hypot(1.0 - stand[0], 3.0 - stand[1]) + math.hypot(goal[0] - 1.0, goal[1] - 3.0)
+    assert ex.advance(10.0, math.inf).t_s == pytest.approx(10.0 + want / 0.5)
+
+
+def test_start_offset_round_trips_and_old_files_stand_on_the_point(tmp_path: Path) -> None:
+    post = PostureStats(0.0, 0.0, 0.0)
+    phases = {p: PhaseModel(Dist.constant(1.0), post) for p in ("approach", "lower", "tie", "rise")}
+    cal = Calibration("s", "test", (HeightPoint(0.1, 1, phases, Dist.constant(1.0), (-0.42, 0.0)),
+                                    HeightPoint(0.9, 1, phases, Dist.constant(1.0), (-0.46, 0.02))),
+                      Dist.constant(1.0), "x")
+    save_calibration(cal, tmp_path)
+    assert load_calibration(tmp_path).at(0.5).start_offset_m == pytest.approx((-0.44, 0.01))
+    d = json.loads((tmp_path / CALIBRATION_FILE).read_text())
+    for h in d["heights"]:
+        del h["start_offset_m"]
+    (tmp_path / CALIBRATION_FILE).write_text(json.dumps(d))
+    assert load_calibration(tmp_path).at(0.5).start_offset_m == (0.0, 0.0)
+    d["heights"][0]["start_offset_m"] = [float("nan"), 0.0]
+    (tmp_path / CALIBRATION_FILE).write_text(json.dumps(d))
+    with pytest.raises(ModelFileError, match="start_offset_m"):
+        load_calibration(tmp_path)
+
+
+def test_shipped_calibration_stands_behind_the_tie_point() -> None:
+    off = load_calibration(ROOT / "models" / "rebar_tie").at(0.1).start_offset_m
+    assert -0.8 < off[0] < -0.2 and abs(off[1]) < 0.1  # the start pose stands back from the tie point

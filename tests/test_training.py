@@ -13,9 +13,9 @@ from workers.errors import ConfigError, ModelFileError
 from workers.skills import Skill
 from workers.training.presets import get_preset
 from workers.training.spec import load_skill_spec
+from workers.training.trainer import TrainRequest, train
 
 ROOT = Path(__file__).resolve().parents[1]
-from workers.training.trainer import TrainRequest, train
 
 TINY = """
 name: tiny_tie

@@ -45,5 +45,5 @@ def write_text(path: str | Path, text: str) -> None:
 def save_npz(path: str | Path, **arrays: np.ndarray) -> None:
     """Atomically write an uncompressed ``.npz`` (no pickled objects)."""
     buf = io.BytesIO()
-    np.savez(buf, **arrays)
+    np.savez(buf, allow_pickle=False, **arrays)
     write_bytes(path, buf.getvalue())

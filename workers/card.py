@@ -42,7 +42,7 @@ def evaluate_and_write(model: Path, heights: Sequence[float], episodes: int, met
     env = main.make_env()
     names = ["shipped", *methods]
     bar = tqdm(total=len(names) * len(heights) * episodes, unit="ep", file=sys.stderr, dynamic_ncols=True)
-    results: dict[str, list[EpisodeResult]] = {}
+    results: dict[str, Sequence[EpisodeResult]] = {}
     blocks: dict[str, dict[str, Any]] = {}
     for name in names:
         policy, block = (main.act, _training_block(main)) if name == "shipped" else _policy_for(model, name, main)
@@ -79,7 +79,9 @@ def _learning_curve(model: Path, history: list[dict[str, Any]]) -> None:
     ax.plot(x, [r["success_rate"] for r in rows], label="success rate (training episodes)")
     ax.plot(x, [r["fall_rate"] for r in rows], label="fall rate")
     if "disc_mean_d_policy" in rows[0]:
-        ax.plot(x, [r.get("disc_mean_d_policy") for r in rows], label="mean D(policy)")
+        d = [r.get("disc_mean_d_policy") for r in rows]
+        # A row without D (or D stored as null) is a gap, as matplotlib draws None.
+        ax.plot(x, [float("nan") if v is None else float(v) for v in d], label="mean D(policy)")
     ax.set_xlabel("samples")
     ax.set_ylim(-0.02, 1.02)
     ax.grid(alpha=0.3)

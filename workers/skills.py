@@ -96,7 +96,7 @@ class Skill:
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Deterministic actions for a batch of raw observations (B, OBS_DIM) → (B, 28)."""
         x = torch.as_tensor(self.normalise(np.atleast_2d(obs)))
-        mean = self.policy.get_distribution(x).distribution.mean
+        mean = self.policy.get_distribution(x).mode()  # the diagonal Gaussian's mean
         return np.clip(mean.numpy(), -1.0, 1.0)
 
     def make_env(self, **overrides: Any) -> SkillEnv:

@@ -35,6 +35,7 @@ from site_abs.executors.instability import (
     warning_counts,
 )
 from site_abs.executors.tying import TieJob, batched_actions, obs_array, placed_qpos, set_contacts, start_time
+from site_abs.standing import area_tie_point, arrival_heading
 from site_abs.walking import GaitConfig, Polyline, gait_qpos
 from workers.observation import OBS_DIM
 from workers.skills import Skill
@@ -43,7 +44,7 @@ from workers.world import SiteWorld, standing_qpos
 from workers.world_config import WorldConfig
 
 if TYPE_CHECKING:
-    from site_abs.scenario import AreaSpec, Scenario
+    from site_abs.scenario import Scenario
     from site_abs.site import PathPlanner
 
 
@@ -123,19 +124,25 @@ class _W:
     ties_done: int = 0
     fell_at: float = math.nan
 
+    # Accessors for state that ``mode`` guarantees (an error here is a bug in the executor, not user input).
 
-def area_tie_point(area: AreaSpec) -> tuple[tuple[float, float], float | None]:
-    """Tie point in the plan [m] and the heading facing it [rad] (None: take the arrival heading).
+    def tie_job(self) -> TieJob:
+        """The current tie job (set by ``begin`` for a TieOrder until the tie is done)."""
+        if self.job is None:
+            raise RuntimeError(f"worker {self.id} has no tie job (mode {self.mode!r})")
+        return self.job
 
-    Walls: the middle of the face segment (the footprint), facing it from the standing point (x, y);
-    slabs, tables and explicit areas: the tie point is under the standing point (x, y).
-    """
-    x0, y0, x1, y1 = area.footprint
-    if area.kind == "wall" and (x1 - x0 > 1e-6 or y1 - y0 > 1e-6):
-        cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-        if math.hypot(cx - area.x, cy - area.y) > 0.05:
-            return (cx, cy), math.atan2(cy - area.y, cx - area.x)
-    return (area.x, area.y), None
+    def tie_order(self) -> TieOrder:
+        """The current order, which must be a TieOrder (mode "tie")."""
+        if not isinstance(self.order, TieOrder):
+            raise RuntimeError(f"worker {self.id} has no tie order (mode {self.mode!r}, order {self.order!r})")
+        return self.order
+
+    def walk_path(self) -> Polyline:
+        """The path being walked (set by ``begin`` for a WalkOrder)."""
+        if self.path is None:
+            raise RuntimeError(f"worker {self.id} has no path to walk (mode {self.mode!r})")
+        return self.path
 
 
 @dataclass
@@ -202,6 +209,12 @@ class PhysicsExecutor(Executor):
         if hz > 0:
             self.frames.sample(0.0, world.data.qpos)
 
+    def _world(self) -> SiteWorld:
+        """The world built by :meth:`setup`."""
+        if self.world is None:
+            raise RuntimeError("PhysicsExecutor: setup() must be called before the executor is used")
+        return self.world
+
     def _spawn(self, scenario: Scenario, n: int) -> list[tuple[float, float]]:
         ex, ey = scenario.site.entrance
         x0, y0, x1, y1 = scenario.site.bounds
@@ -223,8 +236,7 @@ class PhysicsExecutor(Executor):
         if isinstance(order, WalkOrder):
             pts = list(order.path)
             if facing is None:  # face along the last leg of the path
-                (ax, ay), (bx, by) = pts[-2], pts[-1]
-                facing = math.atan2(by - ay, bx - ax) if math.hypot(bx - ax, by - ay) > 1e-6 else w.yaw
+                facing = arrival_heading(pts, w.yaw)
             ref = w.skill.library.reference(round(self._areas[area_id].height_m, 3), w.skill.env_config.control_dt)
             goal = placed_qpos(ref, start_time(w.skill, ref), tie_xy, facing)[:2]
             w.facing, w.mode, w.s, w.yield_s = facing, "walk", 0.0, 0.0
@@ -238,9 +250,10 @@ class PhysicsExecutor(Executor):
         w.timeout_s = max(self.config.timeout_min_s, self.config.timeout_factor * nominal)
         w.job, w.mode, w.ties_done, w.facing = job, "tie", 0, None
         w.hold = None
-        set_contacts(self.world, w.index, True, self._contacts)
-        job.place(self.world, self._rng)
-        obs_array(self.world, self.world.observe(), self._obs)
+        world = self._world()
+        set_contacts(world, w.index, True, self._contacts)
+        job.place(world, self._rng)
+        obs_array(world, world.observe(), self._obs)
 
     def pause(self, t_s: float, worker: str) -> None:
         w = self._workers[worker]
@@ -252,8 +265,9 @@ class PhysicsExecutor(Executor):
         if w.mode == "tie" and w.job is not None:
             self._posture_segment(w, t_s)
             if w.job.state != "recover":
-                w.hold = self.world.data.qpos[self._qadr[w.index]].copy()
-                set_contacts(self.world, w.index, False, self._contacts)
+                world = self._world()
+                w.hold = world.data.qpos[self._qadr[w.index]].copy()
+                set_contacts(world, w.index, False, self._contacts)
 
     def resume(self, t_s: float, worker: str) -> None:
         w = self._workers[worker]
@@ -263,11 +277,12 @@ class PhysicsExecutor(Executor):
         if w.mode == "walk":
             w.hold = None
         if w.mode == "tie" and w.job is not None and w.job.state != "recover" and w.hold is not None:
-            set_contacts(self.world, w.index, True, self._contacts)
-            self.world.set_pose(w.agent, w.hold)
+            world = self._world()
+            set_contacts(world, w.index, True, self._contacts)
+            world.set_pose(w.agent, w.hold)
             w.hold = None
-            w.job.rephase(self.world)
-            obs_array(self.world, self.world.observe(), self._obs)
+            w.job.rephase(world)
+            obs_array(world, world.observe(), self._obs)
 
     def advance(self, t_s: float, until_s: float) -> Advance:
         if self._t < t_s - self._dt:  # nothing ran since the scheduler's last step (all idle or paused)
@@ -285,12 +300,12 @@ class PhysicsExecutor(Executor):
     # --- one control step -----------------------------------------------------------------------
 
     def _step(self) -> list[Report]:
-        world, dt = self.world, self._dt
+        world, dt = self._world(), self._dt
         ws = list(self._workers.values())
         tying = [w for w in ws if w.mode == "tie" and not w.paused and w.job is not None
                  and w.job.state in ("lower", "tie", "rise")]
         self._apply_pushes(tying)
-        actions = batched_actions([w.job for w in tying], self._obs) if tying else {}
+        actions = batched_actions([w.tie_job() for w in tying], self._obs) if tying else {}
         snap = snapshot(world.data)
         obs, _, _, _, infos = world.step(actions)
         self._t += dt
@@ -319,7 +334,7 @@ class PhysicsExecutor(Executor):
 
     def _instability(self, snap: Snapshot, tying: list[_W]) -> Instability | None:
         """After a MuJoCo reset: the culprits, with every other worker put back as before the step."""
-        world = self.world
+        world = self._world()
         found = find_instability(world.data, self._warnings, self._qadr, self._dadr)
         self._warnings = warning_counts(world.data)
         if found is None:
@@ -333,7 +348,7 @@ class PhysicsExecutor(Executor):
     def _step_tying(self, tying: list[_W], infos: dict, t: float, unstable: Instability | None,
                     reports: list[Report]) -> bool:
         """Falls, reference clock, progress and completion of the tying workers; True if observations are stale."""
-        world, dt = self.world, self._dt
+        world, dt = self._world(), self._dt
         refresh = False
         for w in tying:
             w.work_s += dt
@@ -350,42 +365,45 @@ class PhysicsExecutor(Executor):
             for e in info["events"]:
                 if e["kind"] == "collision":
                     self._contact(w, e, t, reports)
-            refresh |= w.job.after_step(world, dt, bool(info["in_area"]), float(info["progress"]))
+            job = w.tie_job()
+            refresh |= job.after_step(world, dt, bool(info["in_area"]), float(info["progress"]))
             reports.extend(self._progress(w, t))
-            if w.job.state == "done":
+            if job.state == "done":
                 reports.append(self._tie_done(w, t, ""))
-            elif w.job.stall_s >= self.config.stall_s:
-                lost = w.job.stall_s
+            elif job.stall_s >= self.config.stall_s:
+                lost = job.stall_s
                 reports.append(Report(t, "incident", w.id, w.order, value=lost,
                                       detail=f"stall: hands out of the work area for {lost:.1f} s at progress "
-                                             f"{w.job.progress:.2f}; worker re-positioned at the tie point"))
-                w.job.reseat(world)
+                                             f"{job.progress:.2f}; worker re-positioned at the tie point"))
+                job.reseat(world)
                 refresh = True
             elif w.work_s >= w.timeout_s:
                 reports.append(Report(t, "incident", w.id, w.order,
-                                      detail=f"timeout after {w.work_s:.1f} s at progress {w.job.progress:.2f}"))
+                                      detail=f"timeout after {w.work_s:.1f} s at progress {job.progress:.2f}"))
                 reports.append(self._tie_done(w, t, "timeout"))
         return refresh
 
     def _apply_pushes(self, tying: list[_W]) -> None:
-        xfrc = self.world.data.xfrc_applied
+        world = self._world()
+        xfrc = world.data.xfrc_applied
         for w in self._workers.values():
-            xfrc[self.world.bodies[w.index].root_body] = 0.0
+            xfrc[world.bodies[w.index].root_body] = 0.0
         for p in self.config.pushes:
             if p.t_s <= self._t < p.t_s + p.duration_s and p.worker in self._workers:
                 w = self._workers[p.worker]
-                xfrc[self.world.bodies[w.index].root_body, 1] = p.force_n
+                xfrc[world.bodies[w.index].root_body, 1] = p.force_n
 
     def _root_xy(self, w: _W) -> np.ndarray:
-        return self.world.data.qpos[self._qadr[w.index][:2]].copy()
+        return self._world().data.qpos[self._qadr[w.index][:2]].copy()
 
     # --- walking --------------------------------------------------------------------------------
 
     def _walk(self, w: _W, t: float) -> list[Report]:
         cfg = self.config
         reports: list[Report] = []
-        pos = w.path.at(w.s)
-        heading = w.path.heading(w.s, cfg.gait.lookahead_m, w.yaw)
+        path = w.walk_path()
+        pos = path.at(w.s)
+        heading = path.heading(w.s, cfg.gait.lookahead_m, w.yaw)
         blocker = self._yield_to(w, pos, heading)
         if blocker is not None and w.yield_s < cfg.yield_max_s:
             if w.yield_s == 0.0:
@@ -394,12 +412,12 @@ class PhysicsExecutor(Executor):
             w.yield_s += self._dt
         else:
             w.yield_s = 0.0 if blocker is None else w.yield_s
-            w.s = min(w.path.length, w.s + cfg.gait.speed_mps * self._dt)
-        q = gait_qpos(w.path, w.s, cfg.gait, w.yaw)
-        w.yaw = w.path.heading(w.s, cfg.gait.lookahead_m, w.yaw)
-        self.world.set_pose(w.agent, q)
+            w.s = min(path.length, w.s + cfg.gait.speed_mps * self._dt)
+        q = gait_qpos(path, w.s, cfg.gait, w.yaw)
+        w.yaw = path.heading(w.s, cfg.gait.lookahead_m, w.yaw)
+        self._world().set_pose(w.agent, q)
         w.work_s += self._dt
-        if w.s >= w.path.length - 1e-9:
+        if w.s >= path.length - 1e-9:
             end = q.copy()
             end[7:] = 0.0
             end[2] = standing_qpos(0.0, 0.0, 0.0, np.zeros(28))[2]
@@ -425,37 +443,38 @@ class PhysicsExecutor(Executor):
     # --- tying ----------------------------------------------------------------------------------
 
     def _progress(self, w: _W, t: float) -> list[Report]:
-        ties = w.order.area.ties
-        k = min(ties, int(math.floor(w.job.progress * ties + 1e-9)))
+        order, job = w.tie_order(), w.tie_job()
+        ties = order.area.ties
+        k = min(ties, int(math.floor(job.progress * ties + 1e-9)))
         out = []
         if k > w.ties_done:
             w.ties_done = k
-            out.append(Report(t, "progress", w.id, w.order, value=w.job.progress, detail=f"ties {k}/{ties}"))
+            out.append(Report(t, "progress", w.id, order, value=job.progress, detail=f"ties {k}/{ties}"))
         return out
 
     def _tie_done(self, w: _W, t: float, why: str) -> Report:
-        job = w.job
+        job, world = w.tie_job(), self._world()
         self._posture_segment(w, t)
         timing = TaskTiming(0.0, job.phase_s["lower"], job.phase_s["tie"], job.phase_s["rise"])
-        self.world.unassign(w.agent)
-        w.hold = self.world.data.qpos[self._qadr[w.index]].copy()
+        world.unassign(w.agent)
+        w.hold = world.data.qpos[self._qadr[w.index]].copy()
         w.hold[7:] = 0.0
         w.hold[2] = standing_qpos(0.0, 0.0, 0.0, np.zeros(28))[2]
         w.hold[3:7] = standing_qpos(0.0, 0.0, _yaw_of(w.hold[3:7]), np.zeros(28))[3:7]
         w.yaw = _yaw_of(w.hold[3:7])
-        set_contacts(self.world, w.index, False, self._contacts)
+        set_contacts(world, w.index, False, self._contacts)
         order, w.order, w.mode, w.job = w.order, None, "idle", None
         return Report(t, "done", w.id, order, timing=timing, detail=why)
 
     def _fall(self, w: _W, t: float, why: str) -> Report:
-        job = w.job
+        job = w.tie_job()
         job.state, job.falls = "recover", job.falls + 1
         job.recover_left_s = self.config.recovery_s
         w.fell_at = t
         x, y = (float(v) for v in self._root_xy(w))
         if not (math.isfinite(x) and math.isfinite(y)) or why.startswith("physics unstable"):
             x, y = float(job.tie_xy[0]), float(job.tie_xy[1])  # the state was reset: log where it worked
-        set_contacts(self.world, w.index, False, self._contacts)
+        set_contacts(self._world(), w.index, False, self._contacts)
         q = placed_qpos(job.ref, float(job.ref.phase_times[0]), job.tie_xy, job.yaw)
         if not np.all(np.isfinite(q)):
             q = standing_qpos(job.tie_xy[0], job.tie_xy[1], job.yaw, np.zeros(28))
@@ -464,10 +483,10 @@ class PhysicsExecutor(Executor):
         return Report(t, "incident", w.id, w.order, detail=f"{why} at progress {job.progress:.2f}", x=x, y=y)
 
     def _recover(self, w: _W, t: float) -> Report:
-        job = w.job
+        job, world = w.tie_job(), self._world()
         w.hold = None
-        set_contacts(self.world, w.index, True, self._contacts)
-        job.place(self.world, self._rng)
+        set_contacts(world, w.index, True, self._contacts)
+        job.place(world, self._rng)
         job.state = "lower"
         lost = t - w.fell_at
         return Report(t, "recovered", w.id, w.order, value=lost,
@@ -475,12 +494,13 @@ class PhysicsExecutor(Executor):
                              f"{job.progress:.2f} (fall {job.falls})")
 
     def _posture_segment(self, w: _W, t: float) -> None:
-        acc = w.job.segment
+        job = w.tie_job()
+        acc = job.segment
         if acc.steps and t > w.seg_start:
             g20, g60, knee = acc.shares()
-            area = w.order.area
+            area = w.tie_order().area
             self.postures.append(PostureExposure(w.id, area.id, area.height_m, w.seg_start, t, g20, g60, knee))
-        w.job.segment = type(acc)()
+        job.segment = type(acc)()
 
     # --- conflicts ------------------------------------------------------------------------------
 
@@ -488,9 +508,10 @@ class PhysicsExecutor(Executor):
         other = next((o for o in self._workers.values() if o.agent == e["other"]), None)
         if other is None:
             return
-        key = tuple(sorted((w.id, other.id)))
+        lo, hi = sorted((w.id, other.id))
+        key = (lo, hi)
         if key not in self._touch:
-            self._touch.add(key)  # type: ignore[arg-type]
+            self._touch.add(key)
             reports.append(Report(t, "conflict", w.id, w.order, value=float(e["force"]), detail=f"contact:{other.id}"))
 
     def _conflicts(self, t: float) -> list[Report]:

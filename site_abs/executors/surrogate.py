@@ -1,6 +1,9 @@
 """The surrogate executor: durations and posture sampled from each skill's ``calibration.json``.
 
-A walk takes ``path length / speed`` with the speed drawn from the calibration. A tie order at height
+A walk takes ``length / speed`` with the speed drawn from the calibration, where the length is that of
+the walk the physics executor makes: from where the worker stands now, along the planned path's inner
+vertices, to the standing point of the skill's start pose at the area (``start_offset_m`` of the
+calibration, turned to the arrival heading), not centre to centre. A tie order at height
 ``h`` with ``n`` ties takes ``approach + lower + (tie_setup + sum_i 60/rate * factor_i) + rise``, every
 term drawn from the calibration at ``h`` (quantile functions interpolated between grid heights) and
 ``rate`` the worker's tool rate for the area's kind [units/min] (its tie rate unless the tool gives a
@@ -24,6 +27,7 @@ from site_abs.calibration import LEVELS, PHASES, Calibration, HeightPoint, load_
 from site_abs.events import PostureExposure
 from site_abs.executors.base import Advance, Executor, Order, Report, TaskTiming, TieOrder
 from site_abs.executors.uniforms import UniformStream
+from site_abs.standing import Point, area_tie_point, arrival_heading, polyline_length, standing_point
 
 if TYPE_CHECKING:
     from site_abs.scenario import Scenario
@@ -57,6 +61,7 @@ class _Sampler:
     factor_arr: np.ndarray  # the same as an array, for many ties at once
     factor_const: float | None  # the factor when its distribution is a constant
     posture: dict[str, tuple[float, float, float]]  # phase -> (gt20, gt60, knee)
+    start_offset: Point  # standing point relative to the tie point, heading frame [m]
 
     @staticmethod
     def of(hp: HeightPoint) -> _Sampler:
@@ -68,6 +73,7 @@ class _Sampler:
             f[0] if f[0] == f[-1] else None,
             {p: (ph[p].posture.share_trunk_gt20, ph[p].posture.share_trunk_gt60, ph[p].posture.mean_knee_flexion_deg)
              for p in PHASES},
+            hp.start_offset_m,
         )
 
 
@@ -94,6 +100,10 @@ class SurrogateExecutor(Executor):
     _heap: list[tuple[float, int, str, int]] = field(default_factory=list, repr=False)
     _active: dict[str, _Active] = field(default_factory=dict, repr=False)
     _walk_q: dict[str, list[float]] = field(default_factory=dict, repr=False)  # worker -> speed quantiles
+    _tie: dict[str, tuple[Point, float | None]] = field(default_factory=dict, repr=False)  # area -> point, heading
+    _heights: dict[str, float] = field(default_factory=dict, repr=False)  # area -> work height [m]
+    _stand: dict[str, Point] = field(default_factory=dict, repr=False)  # worker -> where it stands now [m]
+    _heading: dict[str, float] = field(default_factory=dict, repr=False)  # worker -> heading [rad]
     _seq: int = 0
     _sources: dict[str, str] = field(default_factory=dict, repr=False)
 
@@ -106,6 +116,8 @@ class SurrogateExecutor(Executor):
                 self._sources[str(w.skill_dir)] = cache[w.skill_dir].source
             self._cal[w.id] = cache[w.skill_dir]
             self._walk_q[w.id] = list(cache[w.skill_dir].walking_speed_mps.quantiles)
+        self._tie = {a.id: area_tie_point(a) for a in scenario.areas}
+        self._heights = {a.id: a.height_m for a in scenario.areas}
 
     def meta(self) -> dict[str, object]:
         return {"executor": self.name, "calibration_sources": dict(sorted(self._sources.items()))}
@@ -124,6 +136,20 @@ class SurrogateExecutor(Executor):
     def walk_time(self, worker: str, length_m: float) -> float:
         """Time to walk ``length_m`` [s], at a speed drawn from ``worker``'s calibration."""
         return length_m / _ppf(self._walk_q[worker], self._u.one())
+
+    def walk_length(self, worker: str, area_id: str, path: tuple[Point, ...]) -> float:
+        """Length of the walk to ``area_id`` [m], as the physics executor walks it, and the worker's new stand.
+
+        From the worker's standing point (the path's start before its first walk) along the inner
+        vertices of the planned ``path`` to the standing point at the area.
+        """
+        tie_xy, facing = self._tie[area_id]
+        heading = facing if facing is not None else arrival_heading(path, self._heading.get(worker, 0.0))
+        offset = self._sampler(worker, self._heights[area_id]).start_offset
+        goal = standing_point(tie_xy, heading, offset)
+        length = polyline_length([self._stand.get(worker, path[0]), *path[1:-1], goal])
+        self._stand[worker], self._heading[worker] = goal, heading
+        return length
 
     def tie_timing(self, order: TieOrder) -> tuple[TaskTiming, PhasePosture]:
         """Phase times of a tie order drawn from the calibration at its height, and its phase posture."""
@@ -156,7 +182,7 @@ class SurrogateExecutor(Executor):
             timing, post = self.tie_timing(order)
             act = _Active(order, timing.total_s, 0.0, t_s, 0, timing, post)
         else:
-            act = _Active(order, self.walk_time(wid, order.length_m), 0.0, t_s, 0)
+            act = _Active(order, self.walk_time(wid, self.walk_length(wid, order.area_id, order.path)), 0.0, t_s, 0)
         prev = self._active.get(wid)
         act.version = (prev.version + 1) if prev is not None else 0
         self._active[wid] = act

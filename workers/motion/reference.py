@@ -95,8 +95,8 @@ class ReferenceLibrary:
         """The blended reference at ``height`` [m], sampled every ``dt`` [s]."""
         j = int(np.searchsorted(self.heights, height))
         if j == 0 or j == len(self.heights):
-            k = 0 if j == 0 else len(self.heights) - 1
-            pairs, alpha = (k, k), 0.0
+            end = 0 if j == 0 else len(self.heights) - 1
+            pairs, alpha = (end, end), 0.0
         else:
             pairs = (j - 1, j)
             alpha = float((height - self.heights[j - 1]) / (self.heights[j] - self.heights[j - 1]))

@@ -43,7 +43,7 @@ def behaviour_clone(
         total, count = 0.0, 0
         for start in range(0, n, cfg.batch_size):
             b = order[start : start + cfg.batch_size]
-            mean = policy.get_distribution(x[b]).distribution.mean
+            mean = policy.get_distribution(x[b]).mode()  # the diagonal Gaussian's mean (keeps the graph)
             loss = torch.mean((mean - y[b]) ** 2)
             opt.zero_grad()
             loss.backward()

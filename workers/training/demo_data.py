@@ -61,7 +61,7 @@ def bc_pairs(
         ref = library.reference(clip.meta.work_height, control_dt)
         t_ref = _reference_time(clip, ref.phase_times)
         qvel = clip_qvel(clip, model)
-        area = WorkArea(center=tuple(clip.meta.tie_point), half_size=area_half_size, work_s=work_s)
+        area = WorkArea(center=clip.meta.tie_point, half_size=area_half_size, work_s=work_s)
         progress = 0.0
         q = clip.qpos
         for n in range(clip.num_frames - 1):

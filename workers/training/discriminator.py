@@ -43,6 +43,9 @@ class Discriminator(nn.Module):
     paper); for the arm it is a state-action pair [s, a] (classic GAIL, the arm paper).
     """
 
+    mean: torch.Tensor  # feature means, buffer of shape (input_dim,)
+    std: torch.Tensor  # feature standard deviations (>= 1e-3), buffer of shape (input_dim,)
+
     def __init__(self, input_dim: int, hidden: tuple[int, ...]) -> None:
         super().__init__()
         layers: list[nn.Module] = []

@@ -9,7 +9,7 @@ from typing import Any, Literal
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
-from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
 from workers.training.discriminator import DiscriminatorTrainer
 
@@ -39,7 +39,7 @@ class GAILRewardWrapper(VecEnvWrapper):
         self.transitions: list[np.ndarray] = []
         self.d_probs: list[np.ndarray] = []
 
-    def reset(self) -> np.ndarray:
+    def reset(self) -> VecEnvObs:
         obs = self.venv.reset()
         self._prev = np.asarray(obs)[:, self.feature_slice].copy()
         return obs
@@ -67,10 +67,10 @@ class GAILRewardWrapper(VecEnvWrapper):
         self.transitions.append(trans.astype(np.float32))
         self.d_probs.append(d_prob)
         weighted = self.w_imitation * r_imit
-        for i, info in enumerate(infos):
+        for env_i, info in enumerate(infos):
             terms = info.get("reward_terms")
             if terms is not None:
-                terms["imitation"] = float(weighted[i])
+                terms["imitation"] = float(weighted[env_i])
         self._prev = obs_arr[:, self.feature_slice].copy()
         return obs, rewards + weighted.astype(rewards.dtype), dones, infos
 

@@ -29,11 +29,11 @@ class _Demos(BaseModel):
 
 class _Reward(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    w_task: float = Field(0.5, ge=0, le=1)
-    w_root: float = Field(0.5, ge=0)
-    w_hands: float = Field(0.5, ge=0)
-    w_precision: float = Field(0.0, ge=0)  # narrow hands kernel (L = precision_m); 0 = the paper's reward
-    precision_m: float = Field(0.1, gt=0)
+    w_task: float = Field(default=0.5, ge=0, le=1)
+    w_root: float = Field(default=0.5, ge=0)
+    w_hands: float = Field(default=0.5, ge=0)
+    w_precision: float = Field(default=0.0, ge=0)  # narrow hands kernel (L = precision_m); 0 = the paper's reward
+    precision_m: float = Field(default=0.1, gt=0)
 
 
 class _Reference(BaseModel):
@@ -50,10 +50,10 @@ class _Spec(BaseModel):
     work_s: float = Field(gt=0)
     action_mode: Literal["absolute", "residual"] = "residual"
     start_phase: Literal["stand", "step", "lower"] = "stand"
-    residual_scale: float = Field(0.4, gt=0)
-    residual_scale_trunk: float = Field(0.15, gt=0)
-    residual_scale_legs: float = Field(0.1, gt=0)
-    residual_scale_ankles: float = Field(0.05, gt=0)
+    residual_scale: float = Field(default=0.4, gt=0)
+    residual_scale_trunk: float = Field(default=0.15, gt=0)
+    residual_scale_legs: float = Field(default=0.1, gt=0)
+    residual_scale_ankles: float = Field(default=0.05, gt=0)
     reward: _Reward = _Reward()
     demonstrations: _Demos
     reference: _Reference

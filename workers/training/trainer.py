@@ -6,12 +6,13 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
 from workers.errors import ModelFileError
@@ -60,6 +61,11 @@ class TrainSession:
     init_from: dict[str, Any] | None = None  # what --init-from loaded (training.json's ``init_from``)
 
 
+def _obs_rms(venv: VecNormalize) -> RunningMeanStd:
+    """The normaliser's statistics: SB3 types ``obs_rms`` as its dict-observation form, ours are a Box."""
+    return cast(RunningMeanStd, venv.obs_rms)
+
+
 def _build(req: TrainRequest) -> TrainSession:
     torch.set_num_threads(req.preset.torch_threads)
     rng = np.random.default_rng(req.seed)
@@ -74,9 +80,10 @@ def _build(req: TrainRequest) -> TrainSession:
     venv = VecNormalize(base, norm_obs=True, norm_reward=False, clip_obs=10.0, gamma=preset.ppo.gamma)
     bc = adapter.bc_data()
     # Observation standardisation starts from the demonstrations' statistics (and keeps updating).
-    venv.obs_rms.mean = bc.obs.mean(axis=0).astype(np.float64)
-    venv.obs_rms.var = np.maximum(bc.obs.var(axis=0), 1e-4).astype(np.float64)
-    venv.obs_rms.count = float(bc.obs.shape[0])
+    obs_rms = _obs_rms(venv)
+    obs_rms.mean = bc.obs.mean(axis=0).astype(np.float64)
+    obs_rms.var = np.maximum(bc.obs.var(axis=0), 1e-4).astype(np.float64)
+    obs_rms.count = float(bc.obs.shape[0])
     venv.training = preset.obs_norm_update  # False: the normaliser stays at the demonstrations' statistics
     p = preset.ppo
     model = PPO(
@@ -91,11 +98,12 @@ def _build(req: TrainRequest) -> TrainSession:
         from workers.training.finetune import warm_start
 
         resuming = req.resume and CheckpointDir(req.out).latest() is not None
-        init = warm_start(model.policy, venv.obs_rms, disc, req.init_from, load=not resuming).as_dict()
+        init = warm_start(model.policy, obs_rms, disc, req.init_from, load=not resuming).as_dict()
     history: list[dict[str, Any]] = []
     if preset.method in ("bc", "bc_gail"):
         t0 = time.time()
-        losses = behaviour_clone(model.policy, venv.normalize_obs(bc.obs), bc.actions, preset.bc, rng)
+        obs = cast(np.ndarray, venv.normalize_obs(bc.obs))  # an array for array observations
+        losses = behaviour_clone(model.policy, obs, bc.actions, preset.bc, rng)
         history.append({"samples": 0, "bc_loss_first": losses[0], "bc_loss_last": losses[-1],
                         "bc_pairs": int(bc.obs.shape[0]), "bc_wall_s": time.time() - t0})
     return TrainSession(model, venv, disc, wrapper, adapter, history, 0.0, init)
@@ -116,9 +124,10 @@ def _load_checkpoint(sess: TrainSession, path: Path) -> None:
     sess.model.policy.load_state_dict(load_tensors(path / "policy.safetensors"))
     sess.model.policy.optimizer.load_state_dict(load_torch_state(path / "policy_optim.pt"))
     norm = load_tensors(path / "obs_norm.safetensors")
-    sess.venv.obs_rms.mean = norm["mean"].double().numpy()
-    sess.venv.obs_rms.var = norm["var"].double().numpy()
-    sess.venv.obs_rms.count = float(norm["count"][0])
+    obs_rms = _obs_rms(sess.venv)
+    obs_rms.mean = norm["mean"].double().numpy()
+    obs_rms.var = norm["var"].double().numpy()
+    obs_rms.count = float(norm["count"][0])
     if sess.disc is not None:
         sess.disc.disc.load_state_dict(load_tensors(path / "discriminator.safetensors"))
         sess.disc.opt.load_state_dict(load_torch_state(path / "disc_optim.pt"))
