@@ -6,8 +6,8 @@ scenario ones with the file, line and field of the offending entry; ``site-abs r
 ``site-abs sweep`` check replications and grid size before anything runs.
 
 The numbers are chosen well above the largest realistic use and well below what breaks the machine:
-a 100,000-area, 50-worker surrogate ``site-abs run`` takes about 30 s of CPU and 0.8 GB peak memory on
-the 2-core development machine, so 200,000 areas is a long but feasible run; a physics world holds at
+a 100,000-area, 50-worker surrogate ``site-abs run`` (a two-mat slab with overlapping predecessors)
+takes about 35 s of CPU and 0.9 GB peak memory on the 2-core development machine, so 200,000 areas is a long but feasible run; a physics world holds at
 most :data:`workers.world_config.MAX_WORKERS` humanoids.
 """
 

@@ -13,8 +13,9 @@ from pathlib import Path
 import numpy as np
 
 from site_abs.errors import ScenarioError
+from site_abs.footprint_index import FootprintIndex
 from site_abs.limits import MAX_PRED_EDGES
-from site_abs.scenario_generate import AreaDraft, overlapping
+from site_abs.scenario_generate import AreaDraft
 from site_abs.scenario_yaml import FieldPath, YamlDoc, dotted
 from site_abs.site import PathPlanner, SiteSpec
 
@@ -75,6 +76,7 @@ def resolve_predecessors(drafts: Sequence[AreaDraft], loc: Locator) -> ResolvedP
     foot = np.asarray([d.footprint for d in drafts], dtype=np.float64)
     preds_a: list[tuple[int, ...]] = []
     preds_g: list[tuple[str, ...]] = []
+    by_group: dict[str, FootprintIndex] = {}  # built on first use, per group
     edges = 0
     for d in drafts:
         pa: list[int] = []
@@ -89,8 +91,9 @@ def resolve_predecessors(drafts: Sequence[AreaDraft], loc: Locator) -> ResolvedP
                     options=sorted(groups) + sorted(index)[:10], fix="fix the spelling or remove it",
                 )
             elif d.pred_match == "overlapping":
-                members = np.asarray(groups[name])
-                pa.extend(int(j) for j in members[overlapping(d.footprint, foot[members])])
+                if name not in by_group:
+                    by_group[name] = FootprintIndex(foot, groups[name])
+                pa.extend(by_group[name].overlapping(d.footprint))
             else:
                 pg.append(name)
         edges += len(pa)
