@@ -123,6 +123,9 @@ def _peak_bytes(fn) -> tuple[int, object]:
 def test_streamed_event_log_does_not_grow_in_memory(tmp_path: Path) -> None:
     """A 2,704-task run: with the log streamed (nothing kept), Python's peak memory during the run is lower
     by at least 100 bytes per event than with the log in a list (measured: ~200 bytes per event)."""
+    import pandas  # noqa: F401 - imported lazily by the log's writer; import it before tracing
+    import pyarrow.parquet  # noqa: F401 - so the peaks compare events, not one-off module imports
+
     from site_abs.executors.surrogate import SurrogateExecutor
 
     sc = load_scenario_text(BASE.replace("SIZE", "26"), tmp_path / "mem.yaml")
