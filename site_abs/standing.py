@@ -11,8 +11,12 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from site_abs.scenario import AreaSpec
+    from site_abs.site import SiteSpec
 
 Point = tuple[float, float]
+
+#: Workers enter side by side at the entrance, this far apart [m] (about a shoulder width plus margin).
+SPAWN_SPACING_M = 0.9
 
 
 def area_tie_point(area: AreaSpec) -> tuple[Point, float | None]:
@@ -27,6 +31,14 @@ def area_tie_point(area: AreaSpec) -> tuple[Point, float | None]:
         if math.hypot(cx - area.x, cy - area.y) > 0.05:
             return (cx, cy), math.atan2(cy - area.y, cx - area.x)
     return (area.x, area.y), None
+
+
+def spawn_points(site: SiteSpec, n: int, spacing_m: float = SPAWN_SPACING_M) -> list[Point]:
+    """Where ``n`` workers stand at the start: in a row from the entrance, towards the far side in y."""
+    ex, ey = site.entrance
+    _, y0, _, y1 = site.bounds
+    sign = 1.0 if ey - y0 <= y1 - ey else -1.0
+    return [(ex, ey + sign * spacing_m * k) for k in range(n)]
 
 
 def arrival_heading(path: tuple[Point, ...] | list[Point], fallback: float) -> float:

@@ -26,6 +26,7 @@ from site_abs.crew import ToolSpec, WorkerSpec
 from site_abs.executors.base import TieOrder
 from site_abs.executors.surrogate import SurrogateExecutor
 from site_abs.scenario import AreaSpec
+from site_abs.site import SiteSpec
 from workers.body import JOINT_NAMES, NUM_JOINTS, STAND_ROOT_HEIGHT
 from workers.errors import ClipError, ModelFileError
 from workers.motion.clip import Clip, ClipMeta
@@ -141,6 +142,7 @@ def _executor_for(cal: Calibration, tmp_path: Path, rate: float = 12.0):
     class _Sc:  # the only scenario fields the surrogate reads
         crew = (worker,)
         areas = (_area(ties=1),)
+        site = SiteSpec((-5.0, -5.0, 5.0, 5.0), (0.0, 1.0), 0.3, ())
 
     ex = SurrogateExecutor()
     ex.setup(_Sc(), None, np.random.default_rng(3))  # type: ignore[arg-type]

@@ -45,7 +45,7 @@ from site_abs.executors.physics_config import PhysicsConfig, Push
 from site_abs.executors.physics_walk import walk_step
 from site_abs.executors.physics_worker import WorkerState
 from site_abs.executors.tying import TieJob, batched_actions, obs_array, placed_qpos, set_contacts, start_time
-from site_abs.standing import area_tie_point, arrival_heading
+from site_abs.standing import area_tie_point, arrival_heading, spawn_points
 from site_abs.walking import Polyline, gait_qpos
 from workers.observation import OBS_DIM
 from workers.skills import Skill
@@ -94,7 +94,7 @@ class PhysicsExecutor(Executor):
         self._tie = {a.id: area_tie_point(a) for a in scenario.areas}
         areas = tuple(WorkArea(center=(*self._tie[a.id][0], a.height_m), half_size=ecfg.area_half_size,
                                yaw=self._tie[a.id][1] or 0.0, work_s=a.ties * spt) for a in scenario.areas)
-        spawn = self._spawn(scenario, len(crew))
+        spawn = spawn_points(scenario.site, len(crew), self.config.spawn_spacing_m)
         self.world = SiteWorld(WorldConfig(
             n_workers=len(crew), areas=areas, spawn=tuple((x, y, 0.0) for x, y in spawn),
             physics_dt=ecfg.control_dt / ecfg.substeps, substeps=ecfg.substeps, max_cycles=2**62,
@@ -128,12 +128,6 @@ class PhysicsExecutor(Executor):
         if self.world is None:
             raise RuntimeError("PhysicsExecutor: setup() must be called before the executor is used")
         return self.world
-
-    def _spawn(self, scenario: Scenario, n: int) -> list[tuple[float, float]]:
-        ex, ey = scenario.site.entrance
-        x0, y0, x1, y1 = scenario.site.bounds
-        sign = 1.0 if ey - y0 <= y1 - ey else -1.0
-        return [(ex, ey + sign * self.config.spawn_spacing_m * k) for k in range(n)]
 
     def meta(self) -> dict[str, object]:
         return {"executor": self.name, "walking": self.walk_label,

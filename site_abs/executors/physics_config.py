@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from site_abs.standing import SPAWN_SPACING_M
 from site_abs.walking import GaitConfig
 
 
@@ -30,6 +31,6 @@ class PhysicsConfig:
     stall_s: float = 3.0  # hands out of the area this long while tying: the worker re-positions (incident) [s]
     timeout_factor: float = 4.0  # a tie order times out after factor x its nominal duration ...
     timeout_min_s: float = 60.0  # ... but not before this [s]
-    spawn_spacing_m: float = 0.9  # workers start side by side at the entrance, this far apart [m]
+    spawn_spacing_m: float = SPAWN_SPACING_M  # workers start side by side at the entrance, this far apart [m]
     pushes: tuple[Push, ...] = ()  # disturbances to apply
     frame_hz: float = 10.0  # rate at which worker poses are kept for the recording [Hz]; 0: none

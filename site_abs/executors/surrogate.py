@@ -27,7 +27,14 @@ from site_abs.calibration import LEVELS, PHASES, Calibration, HeightPoint, load_
 from site_abs.events import PostureExposure
 from site_abs.executors.base import Advance, Executor, Order, Report, TaskTiming, TieOrder
 from site_abs.executors.uniforms import UniformStream
-from site_abs.standing import Point, area_tie_point, arrival_heading, polyline_length, standing_point
+from site_abs.standing import (
+    Point,
+    area_tie_point,
+    arrival_heading,
+    polyline_length,
+    spawn_points,
+    standing_point,
+)
 
 if TYPE_CHECKING:
     from site_abs.scenario import Scenario
@@ -118,6 +125,9 @@ class SurrogateExecutor(Executor):
             self._walk_q[w.id] = list(cache[w.skill_dir].walking_speed_mps.quantiles)
         self._tie = {a.id: area_tie_point(a) for a in scenario.areas}
         self._heights = {a.id: a.height_m for a in scenario.areas}
+        # Workers enter side by side at the entrance, as in the physics executor.
+        self._stand = dict(zip((w.id for w in scenario.crew), spawn_points(scenario.site, len(scenario.crew)),
+                               strict=True))
 
     def meta(self) -> dict[str, object]:
         return {"executor": self.name, "calibration_sources": dict(sorted(self._sources.items()))}
