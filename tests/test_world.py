@@ -139,7 +139,8 @@ def test_rewards_and_observations_match_the_shared_functions() -> None:
     env.assign("w0", 2, 1.5)
     env.assign("w2", 0, 3.0)
     rng = np.random.default_rng(0)
-    seen_inside, seen_precision = set(), set()
+    seen_inside: set[bool] = set()
+    precise_steps = 0  # steps where the precision kernel paid out (it is not only ever zero)
     for _ in range(8):
         _, rew, _, _, info = env.step({a: rng.uniform(-0.4, 0.4, NUM_JOINTS).astype(np.float32) for a in env.agents})
         for i, a in enumerate(env.possible_agents):
@@ -162,13 +163,13 @@ def test_rewards_and_observations_match_the_shared_functions() -> None:
                 assert terms.keys() == want.keys()
                 for k, v in want.items():
                     assert terms[k] == pytest.approx(v, rel=1e-12, abs=1e-15)
-                seen_precision.add(terms["task_precision"] > 0.0)
+                precise_steps += terms["task_precision"] > 0.0
                 target, progress = np.asarray(areas[j].center), float(env.area_progress[j])
                 phase = env.time / (1.5 if a == "w0" else 3.0)
             obs_i = env._observe(np.array([info[x]["in_area"] if x in info else False for x in env.possible_agents]))[i]
             np.testing.assert_array_equal(obs_i, observation(env.data, env.bodies[i], target, progress, inside, phase))
     assert seen_inside == {True, False}
-    assert True in seen_precision  # the precision kernel is exercised, not only its zero
+    assert precise_steps > 0
     assert env.area_progress[2] > 0.0 and env.area_progress[0] == 0.0
 
 
