@@ -18,6 +18,8 @@ reward:
   w_task: 0.5
   w_root: 0.5
   w_hands: 0.5
+  w_precision: 0.25
+  precision_m: 0.12
 demonstrations:
   synthetic:
     heights:

@@ -14,7 +14,7 @@ residual_scale_trunk: 0.15
 residual_scale_legs: 0.1
 residual_scale_ankles: 0.05
 start_phase: lower
-reward: {w_task: 0.5, w_root: 0.5, w_hands: 0.5}
+reward: {w_task: 0.5, w_root: 0.5, w_hands: 0.5, w_precision: 0.25, precision_m: 0.12}  # as rebar_tie
 demonstrations:
   # 2 clips per height (~530 frames each, ~4.2 k transitions) next to 7 real bends (~740 transitions),
   # so the real clips are ~15 % of the discriminator's demonstration rows rather than ~3 %.
