@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections import defaultdict
 from typing import Any
 
@@ -11,10 +10,7 @@ from site_abs.metrics_nulls import Notes
 from site_abs.metrics_posture import posture_summary
 from site_abs.metrics_ties import CreditedTies
 from site_abs.metrics_time import LABOUR_STATES, labour_seconds
-
-
-def _path_length(xy: tuple[tuple[float, float], ...]) -> float:
-    return sum(math.dist(a, b) for a, b in zip(xy, xy[1:], strict=False))
+from site_abs.standing import polyline_length
 
 
 def per_worker(result: RunResult, workers: list[str], labour: dict[str, dict[str, float]],
@@ -27,7 +23,7 @@ def per_worker(result: RunResult, workers: list[str], labour: dict[str, dict[str
         n_areas[t.worker] += 1
     walked: dict[str, float] = defaultdict(float)
     for p in result.paths:
-        walked[p.worker] += _path_length(p.xy)
+        walked[p.worker] += polyline_length(list(p.xy))
     postures: dict[str, list[PostureExposure]] = defaultdict(list)
     for q in result.postures:
         postures[q.worker].append(q)

@@ -66,18 +66,11 @@ class WorkArea:
         return float(self.center[2])
 
 
-def points_in_area(points: np.ndarray, area: WorkArea) -> np.ndarray:
-    """Which of ``points`` (..., 3) [m] lie inside ``area``; boolean array of shape (...)."""
-    c, s = math.cos(area.yaw), math.sin(area.yaw)
-    d = np.asarray(points, dtype=np.float64) - np.asarray(area.center)
-    local = np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1], d[..., 2]], axis=-1)
-    return np.all(np.abs(local) <= np.asarray(area.half_size), axis=-1)
-
-
 def hands_in_area(hands: np.ndarray, area: WorkArea) -> bool:
     """True when both hands (2, 3) [m] are inside the work area (the paper's 'working' condition).
 
-    The same test as :func:`points_in_area`, in scalar maths: it runs every control step of training.
+    A point is inside when its offset from the centre, turned into the area frame (yaw about z), is
+    within the half extents on every axis. Scalar maths: this runs every control step of training.
     """
     c, s = math.cos(area.yaw), math.sin(area.yaw)
     cx, cy, cz = area.center

@@ -78,7 +78,7 @@ class AreaTable:
     def of(model: mujoco.MjModel, areas: Sequence[WorkArea]) -> AreaTable:
         """The table of ``areas`` (area j is the geom ``area{j}`` of ``model``)."""
         m = len(areas)
-        # v @ rot expresses a world vector v in the area frame (as workers.tasks.points_in_area does).
+        # v @ rot expresses a world vector v in the area frame (as workers.tasks.hands_in_area does).
         rot = np.zeros((m, 3, 3))
         for j, a in enumerate(areas):
             c, s = math.cos(a.yaw), math.sin(a.yaw)
