@@ -1,5 +1,9 @@
 """Discrete-event throughput: our scheduler (surrogate executor) against the same site model in SimPy.
 
+"Ours" is what ``simulate`` runs for a surrogate run: the compiled event core (``site_abs/_des.c``,
+:mod:`site_abs.native_core`). The Python reference loop (``engine="python"``, the one the physics
+executor runs in) is timed beside it ("Py core"); all three must give the same run.
+
     OMP_NUM_THREADS=1 python benchmarks/bench_events.py [--areas-side 50] [--workers 50] [--repeat 5]
         [--dispatch schedule_order nearest lowest_height_first most_successors] [--scenario FILE]
 
@@ -7,8 +11,8 @@ The SimPy model is the same model written the SimPy way: one process per worker,
 that interrupts running work at breaks and shift ends (the remaining time is kept), and a dispatcher
 process woken after the completions of an instant; the same tasks, precedence, crew, calendar, walking
 paths (the same :class:`PathPlanner`), dispatch rule (the same :mod:`site_abs.dispatch` object) and
-durations (the surrogate's own sampling of the calibration, drawn from the same ``np.random.Generator``
-in the same order), logging the same :class:`Event` records, worker state intervals and posture
+durations (the surrogate's own sampling of the calibration: every area's own random numbers, drawn
+from the same ``np.random.Generator``), logging the same :class:`Event` records, worker state intervals and posture
 exposure records (one per worked segment of a tie order, as the surrogate executor writes them). The
 run is checked to be the same run: every ``finish`` (area, worker, time to 1 µs), the event count and
 the posture records must match.
@@ -227,7 +231,7 @@ class SimPyModel:
                 self.set_state(w, "walking", a.id)
                 self.emit("depart", w.id, a.id, w.x, w.y, length, "walk:surrogate")
                 t0 = env.now
-                walk_s = sampler.walk_time(w.id, sampler.walk_length(w.id, a.id, path))
+                walk_s = sampler.walk_time(w.id, a.id, sampler.walk_length(w.id, a.id, path))
                 yield from self.work(w, walk_s, "walking")
                 w.x, w.y = path[-1]
                 self.emit("arrive", w.id, a.id, w.x, w.y, env.now - t0, "walk:surrogate")
@@ -305,9 +309,12 @@ def profile_shares(fn) -> dict[str, float]:
     parts: dict[str, float] = defaultdict(float)
     names = (("simpy", "SimPy kernel"), ("bench_events", "SimPy model code (this file)"),
              ("scheduler.py", "scheduler.py"), ("surrogate.py", "surrogate.py"), ("site.py", "site.py (paths)"),
-             ("dispatch.py", "dispatch.py"))
-    for (f, _, _), (_, _, tt, _, _) in pstats.Stats(pr).stats.items():  # type: ignore[attr-defined]
-        parts[next((label for key, label in names if key in f), "builtins and other")] += tt
+             ("dispatch.py", "dispatch.py"), ("tie_table.py", "tie_table.py"),
+             ("native_core.py", "native_core.py (callbacks)"), ("_des.run", "compiled core (C)"),
+             ("_nearest", "nearest index (C)"))
+    for (f, _, func), (_, _, tt, _, _) in pstats.Stats(pr).stats.items():  # type: ignore[attr-defined]
+        where = f + " " + func
+        parts[next((label for key, label in names if key in where), "builtins and other")] += tt
     total = sum(parts.values())
     return {k: v / total for k, v in sorted(parts.items(), key=lambda kv: -kv[1])}
 
@@ -334,29 +341,33 @@ def main() -> int:
         base = load_scenario(args.scenario)
     print(f"scenario {base.name}: {len(base.areas)} areas, {base.total_ties} ties, {len(base.crew)} workers; "
           f"median of {args.repeat}; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print(f"{'dispatch':<20} {'events':>8} {'ours CPU s':>10} {'SimPy CPU s':>11} {'ours ev/s':>10} {'SimPy ev/s':>10} "
-          f"{'ratio':>6} {'same run':>8}")
+    print(f"{'dispatch':<20} {'events':>8} {'ours CPU s':>10} {'Py core s':>9} {'SimPy CPU s':>11} {'ours ev/s':>10} "
+          f"{'SimPy ev/s':>10} {'ratio':>6} {'Py core':>7} {'same run':>8}")
     worst = float("inf")
     for rule in args.dispatch:
         sc = with_overrides(base, dispatch=rule)
-        ours, theirs, same = [], [], True
+        ours, py_core, theirs, same = [], [], [], True
         for _ in range(args.repeat):
-            t, res = timed(lambda sc=sc: simulate(sc, SurrogateExecutor()))
+            t, res = timed(lambda sc=sc: simulate(sc, SurrogateExecutor()))  # the compiled core
             ours.append(t)
+            t, ref = timed(lambda sc=sc: simulate(sc, SurrogateExecutor(), engine="python"))
+            py_core.append(t)
             t, model = timed(lambda sc=sc: SimPyModel(sc, sc.seed).run())
             theirs.append(t)
-            same &= (finishes(res.events) == finishes(model.events) and len(res.events) == len(model.events)
-                     and same_postures(res.postures, model.postures))
+            same &= (finishes(res.events) == finishes(model.events) == finishes(ref.events)
+                     and len(res.events) == len(model.events) == len(ref.events)
+                     and same_postures(res.postures, model.postures) and same_postures(ref.postures, model.postures))
         n = len(res.events)
-        a, b = statistics.median(ours), statistics.median(theirs)
+        a, p, b = statistics.median(ours), statistics.median(py_core), statistics.median(theirs)
         ratio = b / a
         worst = min(worst, ratio)
-        print(f"{rule:<20} {n:>8} {a:>10.3f} {b:>11.3f} {n / a:>10.0f} {n / b:>10.0f} {ratio:>5.2f}x "
-              f"{'yes' if same else 'NO':>8}")
-    print(f"lowest ratio ours / SimPy: {worst:.2f}x (bar >= 2x)")
+        print(f"{rule:<20} {n:>8} {a:>10.3f} {p:>9.3f} {b:>11.3f} {n / a:>10.0f} {n / b:>10.0f} {ratio:>5.2f}x "
+              f"{b / p:>6.2f}x {'yes' if same else 'NO':>8}")
+    print(f"lowest ratio ours / SimPy: {worst:.2f}x (bar >= 2x); 'Py core': the Python reference loop / SimPy")
     if args.profile:
         sc = with_overrides(base, dispatch=args.dispatch[0])
         for name, fn in (("ours", lambda: simulate(sc, SurrogateExecutor())),
+                         ("Python core", lambda: simulate(sc, SurrogateExecutor(), engine="python")),
                          ("SimPy model", lambda: SimPyModel(sc, sc.seed).run())):
             shares = profile_shares(fn)
             print(f"profile {name} ({args.dispatch[0]}): " + ", ".join(f"{k} {v * 100:.0f}%" for k, v in shares.items()))

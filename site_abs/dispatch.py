@@ -4,8 +4,8 @@ Every rule keeps the released, unclaimed areas and hands out one per :meth:`Disp
 Ties always fall to the earlier area in the planner's schedule order, so picks are deterministic.
 
 - ``schedule_order``: the planner's order (the order of ``work_areas``, generators in their serpentine).
-- ``nearest``: the smallest straight-line distance from the worker (a uniform grid index keeps this
-  O(1) on average; straight-line rather than walking distance, which differs only around obstacles).
+- ``nearest``: the smallest straight-line distance from the worker (a compiled uniform grid index keeps
+  this O(1) on average; straight-line rather than walking distance, which differs only around obstacles).
 - ``lowest_height_first``: lowest work height, then schedule order.
 - ``most_successors``: the most areas directly waiting for it (an area in a group counts the areas
   waiting for that group), then schedule order.
@@ -21,6 +21,14 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
+
+try:
+    from site_abs._nearest import NearestIndex
+except ImportError as err:  # pragma: no cover - only without a build
+    raise ImportError(
+        "site_abs._nearest (the nearest-area index, site_abs/_nearest.c) is not built; "
+        "install the project with `pip install -e .` (needs a C compiler and the Python headers)"
+    ) from err
 
 if TYPE_CHECKING:
     from site_abs.scenario import AreaSpec
@@ -99,86 +107,37 @@ class MostSuccessors(_HeapRule):
 
 
 class Nearest(DispatchRule):
-    """Nearest released area (straight line), via a uniform grid of buckets."""
+    """Nearest released area (straight line), via a uniform grid of buckets (``site_abs/_nearest.c``).
+
+    The pick is the exact minimum of (squared distance, index) over the released areas; the grid only
+    limits which areas are looked at (a ring search that stops once no unvisited cell can be closer).
+    """
 
     name = "nearest"
-    _BRUTE = 48  # below this many released areas, scan them all
 
     def __init__(self, areas: Sequence[AreaSpec], successor_counts: Sequence[int]) -> None:
         super().__init__(areas, successor_counts)
-        xs = [a.x for a in areas]
-        ys = [a.y for a in areas]
-        self.x0, self.y0 = min(xs), min(ys)
-        w, h = max(xs) - self.x0, max(ys) - self.y0
+        xs = [float(a.x) for a in areas]
+        ys = [float(a.y) for a in areas]
+        self._xs, self._ys = xs, ys
+        x0, y0 = (min(xs), min(ys)) if areas else (0.0, 0.0)
+        w, h = (max(xs) - x0, max(ys) - y0) if areas else (0.0, 0.0)
+        # About four areas per cell: small enough to scan few, large enough that rings stay short.
         self.cell = max(math.sqrt(max(w * h, 1e-6) / max(len(areas), 1)) * 2.0, 0.25)
-        self.nx = int(w / self.cell) + 1
-        self.ny = int(h / self.cell) + 1
-        self._buckets: dict[tuple[int, int], set[int]] = {}
-        self._count = 0
-
-    def _cell_of(self, x: float, y: float) -> tuple[int, int]:
-        cx = min(max(int((x - self.x0) / self.cell), 0), self.nx - 1)
-        cy = min(max(int((y - self.y0) / self.cell), 0), self.ny - 1)
-        return cx, cy
+        self._index = NearestIndex(xs, ys, x0, y0, self.cell, int(w / self.cell) + 1, int(h / self.cell) + 1)
 
     def add(self, i: int) -> None:
-        a = self.areas[i]
-        self._buckets.setdefault(self._cell_of(a.x, a.y), set()).add(i)
-        self._count += 1
+        self._index.add(i)
 
     def __len__(self) -> int:
-        return self._count
+        return len(self._index)
 
     def rank(self, i: int, x: float, y: float) -> tuple[float, int]:
-        a = self.areas[i]
-        return ((a.x - x) ** 2 + (a.y - y) ** 2, i)
-
-    def _best_in(self, cands: list[int], x: float, y: float) -> int:
-        areas = self.areas
-        return min(cands, key=lambda i: ((areas[i].x - x) ** 2 + (areas[i].y - y) ** 2, i))
+        dx, dy = self._xs[i] - x, self._ys[i] - y
+        return (dx * dx + dy * dy, i)
 
     def pick(self, x: float, y: float) -> int | None:
-        if self._count == 0:
-            return None
-        if self._count <= self._BRUTE:
-            best = self._best_in([i for b in self._buckets.values() for i in b], x, y)
-        else:
-            best = self._ring_search(x, y)
-        a = self.areas[best]
-        cell = self._cell_of(a.x, a.y)
-        bucket = self._buckets[cell]
-        bucket.discard(best)
-        if not bucket:
-            del self._buckets[cell]
-        self._count -= 1
-        return best
-
-    def _ring_search(self, x: float, y: float) -> int:
-        cx, cy = self._cell_of(x, y)
-        # Distance from (x, y) outside the grid to the grid adds to every candidate; rings still expand.
-        best: tuple[float, int] | None = None
-        max_r = max(self.nx, self.ny)
-        areas = self.areas
-        for r in range(max_r + 1):
-            for ix in range(cx - r, cx + r + 1):
-                if ix < 0 or ix >= self.nx:
-                    continue
-                edge = abs(ix - cx) == r
-                for iy in (range(cy - r, cy + r + 1) if edge else (cy - r, cy + r)):
-                    bucket = self._buckets.get((ix, iy))
-                    if not bucket:
-                        continue
-                    for i in bucket:
-                        a = areas[i]
-                        cand = ((a.x - x) ** 2 + (a.y - y) ** 2, i)
-                        if best is None or cand < best:
-                            best = cand
-            # Cells in ring r+1 are at least r * cell away from a point inside ring 0.
-            if best is not None and math.sqrt(best[0]) <= r * self.cell:
-                return best[1]
-        if best is None:  # unreachable while _count > 0 (every area lies in some grid cell)
-            raise RuntimeError("nearest-area index is inconsistent")
-        return best[1]
+        return self._index.pick(x, y)
 
 
 _RULES: dict[str, type[DispatchRule]] = {

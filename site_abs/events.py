@@ -20,7 +20,7 @@ import io
 import json
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -95,9 +95,8 @@ class PathRecord(NamedTuple):
     xy: tuple[tuple[float, float], ...]  # polyline vertices in the site frame [m]
 
 
-@dataclass(frozen=True)
-class AreaInfo:
-    """What the report needs to know about a work area."""
+class AreaInfo(NamedTuple):
+    """What the report needs to know about a work area (a NamedTuple: a run builds one per area)."""
 
     x: float  # tie-point centre x [m]
     y: float  # tie-point centre y [m]
@@ -215,7 +214,7 @@ def result_to_dict(result: RunResult, include_events: bool = False) -> dict[str,
         "paths": [{"worker": p.worker, "start_s": p.start_s, "end_s": p.end_s, "xy": [list(v) for v in p.xy]}
                   for p in result.paths],
         "planned_finish_s": {k: _f(v) for k, v in result.planned_finish_s.items()},
-        "areas": {k: asdict(a) for k, a in result.areas.items()},
+        "areas": {k: a._asdict() for k, a in result.areas.items()},
         "site_bounds": list(result.site_bounds),
         "obstacles": [list(b) for b in result.obstacles],
         "workers": dict(result.workers),

@@ -146,16 +146,28 @@ def _check_cycles(drafts: Sequence[AreaDraft], r: ResolvedPreds, groups: dict[st
 
 
 def _find_cycle(succ: list[list[int]], remaining: list[int]) -> list[int]:
+    """A cycle among ``remaining`` (the nodes Kahn's algorithm could not order), in successor order.
+
+    Walks predecessors, not successors: every remaining node has a remaining predecessor (that is
+    why its in-degree never reached zero), while a node downstream of a cycle may have no remaining
+    successor.
+    """
     rem = set(remaining)
-    start = remaining[0]
+    pred: dict[int, list[int]] = {v: [] for v in remaining}
+    for v in remaining:
+        for w in succ[v]:
+            if w in rem:
+                pred[w].append(v)
     path: list[int] = []
     pos: dict[int, int] = {}
-    v = start
-    while v not in pos:  # follow successors inside the remaining set until a node repeats
+    v = remaining[0]
+    while v not in pos:  # follow predecessors inside the remaining set until a node repeats
         pos[v] = len(path)
         path.append(v)
-        v = next(w for w in succ[v] if w in rem)
-    return path[pos[v]:]
+        v = pred[v][0]
+    cycle = path[pos[v]:][::-1]
+    k = cycle.index(min(cycle))  # start at the first area in file order
+    return cycle[k:] + cycle[:k]
 
 
 def check_site(site: SiteSpec, loc: Locator, obstacle_paths: Sequence[FieldPath]) -> PathPlanner:

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from site_abs import native_core
 from site_abs.dispatch import KindRouter, make_rule
 from site_abs.errors import SimulationError
 from site_abs.events import (
@@ -76,7 +77,8 @@ class Scheduler:
     """One run of one scenario variant with one executor and one seed."""
 
     def __init__(self, scenario: Scenario, executor: Executor, seed: int, planner: PathPlanner | None = None,
-                 events: list[Event] | EventLog | None = None) -> None:
+                 events: list[Event] | EventLog | None = None, engine: str = "auto") -> None:
+        self.native = native_core.use_native(engine, executor)  # the compiled loop (surrogate runs)
         self.sc = scenario
         self.ex = executor
         self.seed = seed
@@ -296,7 +298,7 @@ class Scheduler:
         enabled = gc.isenabled()
         gc.disable()
         try:
-            return self._run()
+            return native_core.run(self) if self.native else self._run()
         finally:
             if enabled:
                 gc.enable()
@@ -356,7 +358,9 @@ class Scheduler:
 
 def simulate(scenario: Scenario, executor: Executor, seed: int | None = None,
              planner: PathPlanner | None = None,
-             events: list[Event] | EventLog | None = None) -> RunResult:
+             events: list[Event] | EventLog | None = None, engine: str = "auto") -> RunResult:
     """Run ``scenario`` once with ``executor``; ``seed`` defaults to the scenario's seed. ``events``: where the
-    event log goes (default a new list; ``site-abs run`` passes an EventLog that streams to disk)."""
-    return Scheduler(scenario, executor, scenario.seed if seed is None else seed, planner, events).run()
+    event log goes (default a new list; ``site-abs run`` passes an EventLog that streams to disk).
+    ``engine``: ``auto`` runs surrogate runs in the compiled core (:mod:`site_abs.native_core`, the same
+    records) and everything else here; ``python`` always here; ``native`` the compiled core or an error."""
+    return Scheduler(scenario, executor, scenario.seed if seed is None else seed, planner, events, engine).run()

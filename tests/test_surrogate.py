@@ -135,13 +135,14 @@ def test_shipped_calibration_comes_from_physics_rollouts() -> None:
     assert "calibrate" in cal.meta["command"]
 
 
-def _executor_for(cal: Calibration, tmp_path: Path, rate: float = 12.0):
+def _executor_for(cal: Calibration, tmp_path: Path, rate: float = 12.0, areas: tuple[AreaSpec, ...] | None = None):
     save_calibration(cal, tmp_path)
     worker = WorkerSpec("w", "humanoid", tmp_path, ToolSpec("t", rate, "test"), 0, "w")
+    scenario_areas = areas if areas is not None else (_area(ties=1),)
 
     class _Sc:  # the only scenario fields the surrogate reads
         crew = (worker,)
-        areas = (_area(ties=1),)
+        areas = scenario_areas
         site = SiteSpec((-5.0, -5.0, 5.0, 5.0), (0.0, 1.0), 0.3, ())
 
     ex = SurrogateExecutor()
@@ -149,8 +150,8 @@ def _executor_for(cal: Calibration, tmp_path: Path, rate: float = 12.0):
     return ex, worker
 
 
-def _area(ties: int, height: float = 0.5) -> AreaSpec:
-    return AreaSpec("a", 1.0, 1.0, height, ties, "slab", "", 0, (), (), (1.0, 1.0, 1.0, 1.0))
+def _area(ties: int, height: float = 0.5, area_id: str = "a") -> AreaSpec:
+    return AreaSpec(area_id, 1.0, 1.0, height, ties, "slab", "", 0, (), (), (1.0, 1.0, 1.0, 1.0))
 
 
 def test_surrogate_tie_time_is_ties_over_tool_rate(tmp_path: Path) -> None:
@@ -158,7 +159,7 @@ def test_surrogate_tie_time_is_ties_over_tool_rate(tmp_path: Path) -> None:
     phases = {"approach": PhaseModel(Dist.constant(1.0), post), "lower": PhaseModel(Dist.constant(2.0), post),
               "tie": PhaseModel(Dist.constant(0.5), post), "rise": PhaseModel(Dist.constant(3.0), post)}
     cal = Calibration("s", "test", (HeightPoint(0.5, 1, phases, Dist.constant(1.2)),), Dist.constant(1.0), "x")
-    ex, worker = _executor_for(cal, tmp_path, rate=12.0)  # 5 s per tie
+    ex, worker = _executor_for(cal, tmp_path, rate=12.0, areas=(_area(ties=7),))  # 5 s per tie
     ex.begin(10.0, TieOrder(worker, _area(ties=7)))
     adv = ex.advance(10.0, math.inf)
     assert adv.t_s == pytest.approx(10.0 + 1 + 2 + (0.5 + 7 * 5 * 1.2) + 3)
@@ -168,11 +169,12 @@ def test_surrogate_tie_time_is_ties_over_tool_rate(tmp_path: Path) -> None:
 
 def test_surrogate_samples_the_calibrated_spread(tmp_path: Path) -> None:
     cal = load_calibration(ROOT / "models" / "rebar_tie")
-    ex, worker = _executor_for(cal, tmp_path)
+    areas = tuple(_area(ties=2, height=0.1, area_id=f"a{k}") for k in range(400))
+    ex, worker = _executor_for(cal, tmp_path, areas=areas)
     hp = cal.at(0.1)
     lowers = []
-    for k in range(400):
-        ex.begin(float(k), TieOrder(worker, _area(ties=2, height=0.1)))
+    for k, area in enumerate(areas):  # every area draws its own numbers
+        ex.begin(float(k), TieOrder(worker, area))
         lowers.append(ex.advance(float(k), math.inf).reports[0].timing.lower_s)
     q = hp.phases["lower"].duration_s.quantiles
     assert q[0] - 1e-9 <= min(lowers) and max(lowers) <= q[-1] + 1e-9

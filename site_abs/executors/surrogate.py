@@ -1,6 +1,8 @@
 """The surrogate executor: durations and posture sampled from each skill's ``calibration.json``.
 
-A walk takes ``length / speed`` with the speed drawn from the calibration, where the length is that of
+Every area owns its random numbers (:mod:`site_abs.executors.tie_table`: common random numbers, so
+variants of a scenario see the same draws for the same area). A walk to an area takes
+``length / speed`` with the speed drawn from the calibration with the area's walk uniform, where the length is that of
 the walk the physics executor makes: from where the worker stands now, along the planned path's inner
 vertices, to the standing point of the skill's start pose at the area (``start_offset_m`` of the
 calibration, turned to the arrival heading), not centre to centre. A tie order at height
@@ -23,10 +25,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from site_abs.calibration import LEVELS, PHASES, Calibration, HeightPoint, load_calibration
+from site_abs.calibration import PHASES, Calibration, HeightPoint, load_calibration
 from site_abs.events import PostureExposure
 from site_abs.executors.base import Advance, Executor, Order, Report, TaskTiming, TieOrder
-from site_abs.executors.uniforms import UniformStream
+from site_abs.executors.tie_table import U_WALK, AreaUniforms, TieTable, draw_area_uniforms, tie_table
 from site_abs.standing import (
     Point,
     area_tie_point,
@@ -37,11 +39,12 @@ from site_abs.standing import (
 )
 
 if TYPE_CHECKING:
-    from site_abs.scenario import Scenario
+    from site_abs.crew import ToolSpec, WorkerSpec
+    from site_abs.scenario import AreaSpec, Scenario
     from site_abs.site import PathPlanner
 
 
-_LEVELS = np.asarray(LEVELS)
+
 
 #: Posture of a tie order by phase: (duration [s], share trunk > 20°, share trunk > 60°, knee [deg]).
 PhasePosture = tuple[tuple[float, float, float, float], ...]
@@ -65,23 +68,26 @@ class _Sampler:
     rise: list[float]
     setup: list[float]
     factor: list[float]
-    factor_arr: np.ndarray  # the same as an array, for many ties at once
-    factor_const: float | None  # the factor when its distribution is a constant
     posture: dict[str, tuple[float, float, float]]  # phase -> (gt20, gt60, knee)
     start_offset: Point  # standing point relative to the tie point, heading frame [m]
+    by_phase: tuple[tuple[float, float, float], ...]  # posture[p] for p in PHASE_ORDER (hot path)
 
     @staticmethod
     def of(hp: HeightPoint) -> _Sampler:
         ph = hp.phases
         f = list(hp.tie_factor.quantiles)
+        posture = {p: (ph[p].posture.share_trunk_gt20, ph[p].posture.share_trunk_gt60,
+                       ph[p].posture.mean_knee_flexion_deg) for p in PHASES}
         return _Sampler(
             list(ph["approach"].duration_s.quantiles), list(ph["lower"].duration_s.quantiles),
-            list(ph["rise"].duration_s.quantiles), list(ph["tie"].duration_s.quantiles), f, np.asarray(f),
-            f[0] if f[0] == f[-1] else None,
-            {p: (ph[p].posture.share_trunk_gt20, ph[p].posture.share_trunk_gt60, ph[p].posture.mean_knee_flexion_deg)
-             for p in PHASES},
+            list(ph["rise"].duration_s.quantiles), list(ph["tie"].duration_s.quantiles), f, posture,
             hp.start_offset_m,
+            tuple(posture[p] for p in PHASE_ORDER),
         )
+
+
+#: The phases of a tie order in time order (the order of TaskTiming and of a PhasePosture).
+PHASE_ORDER = ("approach", "lower", "tie", "rise")
 
 
 @dataclass
@@ -101,7 +107,12 @@ class SurrogateExecutor(Executor):
 
     name: str = "surrogate"
     walk_label: str = "walk:surrogate"
-    _u: UniformStream = field(default_factory=lambda: UniformStream(np.random.default_rng(0)), repr=False)
+    _u: AreaUniforms | None = field(default=None, repr=False)
+    _u_walk: list[float] = field(default_factory=list, repr=False)  # area index -> walk uniform
+    _ix: dict[str, int] = field(default_factory=dict, repr=False)  # area id -> scenario index
+    _areas: list[AreaSpec] = field(default_factory=list, repr=False)
+    _tables: dict[tuple[int, ToolSpec], TieTable] = field(default_factory=dict, repr=False)
+    _posture: dict[int, list[tuple[tuple[float, float, float], ...]]] = field(default_factory=dict, repr=False)
     _cal: dict[str, Calibration] = field(default_factory=dict, repr=False)  # worker id -> calibration
     _by_height: dict[tuple[int, float], _Sampler] = field(default_factory=dict, repr=False)
     _heap: list[tuple[float, int, str, int]] = field(default_factory=list, repr=False)
@@ -115,7 +126,10 @@ class SurrogateExecutor(Executor):
     _sources: dict[str, str] = field(default_factory=dict, repr=False)
 
     def setup(self, scenario: Scenario, planner: PathPlanner, rng: np.random.Generator) -> None:
-        self._u = UniformStream(rng)  # the same numbers as rng.random() draw by draw, fetched in blocks
+        self._areas = list(scenario.areas)
+        self._ix = {a.id: i for i, a in enumerate(self._areas)}
+        self._u = draw_area_uniforms(self._areas, rng)
+        self._u_walk = self._u.per_area[:, U_WALK].tolist()
         cache: dict[Path, Calibration] = {}
         for w in scenario.crew:
             if w.skill_dir not in cache:
@@ -143,9 +157,9 @@ class SurrogateExecutor(Executor):
             self._by_height[key] = smp
         return smp
 
-    def walk_time(self, worker: str, length_m: float) -> float:
-        """Time to walk ``length_m`` [s], at a speed drawn from ``worker``'s calibration."""
-        return length_m / _ppf(self._walk_q[worker], self._u.one())
+    def walk_time(self, worker: str, area_id: str, length_m: float) -> float:
+        """Time to walk ``length_m`` [s] to ``area_id``, at a speed drawn from ``worker``'s calibration."""
+        return length_m / _ppf(self._walk_q[worker], self._u_walk[self._ix[area_id]])
 
     def walk_length(self, worker: str, area_id: str, path: tuple[Point, ...]) -> float:
         """Length of the walk to ``area_id`` [m], as the physics executor walks it, and the worker's new stand.
@@ -157,32 +171,35 @@ class SurrogateExecutor(Executor):
         heading = facing if facing is not None else arrival_heading(path, self._heading.get(worker, 0.0))
         offset = self._sampler(worker, self._heights[area_id]).start_offset
         goal = standing_point(tie_xy, heading, offset)
-        length = polyline_length([self._stand.get(worker, path[0]), *path[1:-1], goal])
+        stand = self._stand.get(worker, path[0])
+        if len(path) == 2:  # a straight walk: one leg (what polyline_length gives for two points)
+            length = math.hypot(goal[0] - stand[0], goal[1] - stand[1])
+        else:
+            length = polyline_length([stand, *path[1:-1], goal])
         self._stand[worker], self._heading[worker] = goal, heading
         return length
 
     def tie_timing(self, order: TieOrder) -> tuple[TaskTiming, PhasePosture]:
         """Phase times of a tie order drawn from the calibration at its height, and its phase posture."""
-        area = order.area
-        smp = self._sampler(order.worker.id, area.height_m)
-        # 4 + ties uniforms per task, always, so the stream does not depend on the shapes.
-        u0, u1, u2, u3 = self._u.take(4)
-        approach = _ppf(smp.approach, u0)
-        lower = _ppf(smp.lower, u1)
-        rise = _ppf(smp.rise, u2)
-        setup = _ppf(smp.setup, u3)
-        if smp.factor_const is not None:
-            self._u.take(area.ties)
-            factors = smp.factor_const * area.ties
-        elif area.ties <= 8:
-            f = smp.factor
-            factors = sum(_ppf(f, v) for v in self._u.take(area.ties))
-        else:
-            factors = float(np.interp(self._u.take_array(area.ties), _LEVELS, smp.factor_arr).sum())
-        tie = setup + order.worker.tool.seconds_per_unit(area.kind) * factors
-        pp = smp.posture
-        post = ((approach, *pp["approach"]), (lower, *pp["lower"]), (tie, *pp["tie"]), (rise, *pp["rise"]))
-        return TaskTiming(approach, lower, tie, rise), post
+        i = self._ix[order.area.id]
+        tab, post = self._table(order.worker)
+        a, lo, t, r = tab.approach[i], tab.lower[i], tab.tie[i], tab.rise[i]
+        pa, pl, pt, pr = post[i]
+        return TaskTiming(a, lo, t, r), ((a,) + pa, (lo,) + pl, (t,) + pt, (r,) + pr)
+
+    def _table(self, worker: WorkerSpec) -> tuple[TieTable, list[tuple[tuple[float, float, float], ...]]]:
+        """The tie table of ``worker``'s calibration and tool (built on first use, for every area at once)."""
+        cal = self._cal[worker.id]
+        key = (id(cal), worker.tool)
+        tab = self._tables.get(key)
+        if tab is None:
+            assert self._u is not None, "setup() first"
+            tab = self._tables[key] = tie_table(self._areas, self._u, lambda h: self._sampler(worker.id, h),
+                                                worker.tool)
+        post = self._posture.get(id(cal))
+        if post is None:
+            post = self._posture[id(cal)] = [self._sampler(worker.id, a.height_m).by_phase for a in self._areas]
+        return tab, post
 
     # --- protocol -------------------------------------------------------------------------------
 
@@ -192,7 +209,8 @@ class SurrogateExecutor(Executor):
             timing, post = self.tie_timing(order)
             act = _Active(order, timing.total_s, 0.0, t_s, 0, timing, post)
         else:
-            act = _Active(order, self.walk_time(wid, self.walk_length(wid, order.area_id, order.path)), 0.0, t_s, 0)
+            act = _Active(order, self.walk_time(wid, order.area_id, self.walk_length(wid, order.area_id, order.path)),
+                          0.0, t_s, 0)
         prev = self._active.get(wid)
         act.version = (prev.version + 1) if prev is not None else 0
         self._active[wid] = act
