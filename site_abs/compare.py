@@ -8,7 +8,9 @@ Seeds: replication ``r`` of a scenario with seed ``s`` uses seed ``s + r`` (the 
 :class:`site_abs.scenario.Scenario`); replication 0 is the scenario's own seed, so it reproduces
 ``site-abs run``. Consecutive seeds give independent streams because ``np.random.default_rng`` hashes
 the seed through ``SeedSequence``. Every variant of a scenario gets the same seeds (common random
-numbers), so differences between variants are not seed noise.
+numbers), and in a surrogate run every work area owns its draws (:mod:`site_abs.executors.tie_table`),
+so the same area takes the same time in both variants whatever order they work it in; differences
+between variants are then less seed noise (``benchmarks/bench_crn.py``).
 """
 
 from __future__ import annotations
