@@ -92,9 +92,11 @@ typedef struct {
     /* clock */
     double now;
     int open;
+    long shifts_on, breaks_on; /* shifts and breaks begun and not ended */
     long long n_events;
     /* callbacks and sinks */
-    PyObject *add, *pick, *walk, *tie, *transitions;
+    PyObject *add, *pick, *walk, *unreachable, *tie;
+    PyObject *transitions; /* owned iterator */
     PyObject *events, *events_append, *intervals, *paths, *postures;
     PyTypeObject *t_event, *t_interval, *t_path, *t_posture;
     PyObject *dispatch_name, *walk_label, *empty, *nan;
@@ -253,7 +255,7 @@ static int write_posture(Core *c, Py_ssize_t k, double t) {
 
 static int begin(Core *c, Py_ssize_t k, double work_s) {
     Worker *w = &c->w[k];
-    w->version = w->active ? w->version + 1 : 0;
+    w->version++; /* only grows: no stale heap entry can match a later order */
     w->active = 1;
     w->work_s = work_s;
     w->done_s = 0.0;
@@ -267,6 +269,10 @@ static int begin_tie(Core *c, Py_ssize_t k, Py_ssize_t i) {
     PyObject *res = PyObject_CallFunction(c->tie, "nn", k, i);
     if (res == NULL) return -1;
     PyObject *timing, *post;
+    if (!PyTuple_Check(res)) {
+        PyErr_SetString(PyExc_TypeError, "native core: tie() must return a tuple");
+        goto fail;
+    }
     if (!PyArg_ParseTuple(res, "OO", &timing, &post)) goto fail;
     if (!PyTuple_Check(timing) || PyTuple_GET_SIZE(timing) != 4 || !PyTuple_Check(post) || PyTuple_GET_SIZE(post) != 4) {
         PyErr_SetString(PyExc_TypeError, "native core: tie() must return (TaskTiming, 4 phase postures)");
@@ -280,11 +286,11 @@ static int begin_tie(Core *c, Py_ssize_t k, Py_ssize_t i) {
         }
     }
     for (int j = 0; j < 4; j++) {
-        w->timing[j] = PyFloat_AsDouble(PyTuple_GET_ITEM(timing, j));
+        if ((w->timing[j] = PyFloat_AsDouble(PyTuple_GET_ITEM(timing, j))) == -1.0 && PyErr_Occurred()) goto fail;
         PyObject *ph = PyTuple_GET_ITEM(post, j);
-        for (int m = 0; m < 4; m++) w->post[4 * j + m] = PyFloat_AsDouble(PyTuple_GET_ITEM(ph, m));
+        for (int m = 0; m < 4; m++)
+            if ((w->post[4 * j + m] = PyFloat_AsDouble(PyTuple_GET_ITEM(ph, m))) == -1.0 && PyErr_Occurred()) goto fail;
     }
-    if (PyErr_Occurred()) goto fail;
     Py_DECREF(res);
     double *t = w->timing;
     return begin(c, k, t[0] + t[1] + t[2] + t[3]);
@@ -380,12 +386,29 @@ static int assign(Core *c, Py_ssize_t k, Py_ssize_t i) {
     if (res == NULL) return -1;
     PyObject *dist, *path;
     double length, walk_s;
+    if (!PyTuple_Check(res)) {
+        Py_DECREF(res);
+        PyErr_SetString(PyExc_TypeError, "native core: walk() must return a tuple");
+        return -1;
+    }
     if (!PyArg_ParseTuple(res, "OOdd", &dist, &path, &length, &walk_s)) {
         Py_DECREF(res);
         return -1;
     }
     if (emit(c, c->kind_str[K_ASSIGN], c->wid[k], c->area_id[i], w->x, w->y, ref(dist), c->dispatch_name) < 0) {
         Py_DECREF(res);
+        return -1;
+    }
+    if (!isfinite(length)) { /* no path: the callback raises the scheduler's error, after the assign event */
+        Py_DECREF(res);
+        PyObject *r = PyObject_CallFunction(c->unreachable, "nndd", k, i, w->x, w->y);
+        Py_XDECREF(r);
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_RuntimeError, "native core: unreachable() did not raise");
+        return -1;
+    }
+    if (length > 1e-9 && (!PyTuple_Check(path) || PyTuple_GET_SIZE(path) < 2)) {
+        Py_DECREF(res);
+        PyErr_SetString(PyExc_TypeError, "native core: walk() must return a path tuple of at least 2 points");
         return -1;
     }
     w->order_area = i;
@@ -438,6 +461,10 @@ static int dispatch(Core *c) {
         Py_ssize_t i = PyLong_AsSsize_t(r);
         Py_DECREF(r);
         if (i == -1 && PyErr_Occurred()) return -1;
+        if (i < 0 || i >= c->n) {
+            PyErr_Format(PyExc_IndexError, "native core: pick() returned area %zd of %zd", i, c->n);
+            return -1;
+        }
         if (assign(c, k, i) < 0) return -1;
     }
     return 0;
@@ -456,10 +483,20 @@ static int done(Core *c, Py_ssize_t k) {
     if (w->order == O_WALK) {
         PyObject *path = w->path;
         w->path = NULL;
-        Py_ssize_t np = PyTuple_GET_SIZE(path);
-        PyObject *last = PyTuple_GET_ITEM(path, np - 1);
-        w->x = PyFloat_AsDouble(PyTuple_GET_ITEM(last, 0));
-        w->y = PyFloat_AsDouble(PyTuple_GET_ITEM(last, 1));
+        PyObject *last = PyTuple_GET_ITEM(path, PyTuple_GET_SIZE(path) - 1);
+        if (!PyTuple_Check(last) || PyTuple_GET_SIZE(last) != 2) {
+            Py_DECREF(path);
+            PyErr_SetString(PyExc_TypeError, "native core: a path point must be an (x, y) tuple");
+            return -1;
+        }
+        double x = PyFloat_AsDouble(PyTuple_GET_ITEM(last, 0));
+        double y = x == -1.0 && PyErr_Occurred() ? -1.0 : PyFloat_AsDouble(PyTuple_GET_ITEM(last, 1));
+        if (PyErr_Occurred()) {
+            Py_DECREF(path);
+            return -1;
+        }
+        w->x = x;
+        w->y = y;
         PyObject *items[4] = {ref(c->wid[k]), PyFloat_FromDouble(w->order_start), PyFloat_FromDouble(c->now), path};
         if (append(c->paths, record(c->t_path, 4, items)) < 0) return -1;
         if (emit(c, c->kind_str[K_ARRIVE], c->wid[k], c->area_id[i], w->x, w->y,
@@ -533,6 +570,11 @@ static int next_calendar(Core *c) {
     if (item == NULL) return PyErr_Occurred() ? -1 : 0;
     double t;
     PyObject *kind;
+    if (!PyTuple_Check(item)) {
+        Py_DECREF(item);
+        PyErr_SetString(PyExc_TypeError, "native core: calendar transitions are (time, kind) tuples");
+        return -1;
+    }
     if (!PyArg_ParseTuple(item, "dO", &t, &kind)) {
         Py_DECREF(item);
         return -1;
@@ -544,27 +586,34 @@ static int next_calendar(Core *c) {
     return 0;
 }
 
+/* Scheduler._calendar_event: counters of running shifts and breaks, not toggles, so boundaries at one
+ * instant (a break ending as its shift ends, adjacent breaks) give the right state in any order. */
 static int calendar_event(Core *c) {
     PyObject *kind = c->cal_kind;
     c->cal_kind = NULL;
     c->cal_pending = 0;
     int rc = emit(c, kind, c->empty, c->empty, NAN, NAN, ref(c->nan), c->empty);
-    int closing = PyUnicode_CompareWithASCIIString(kind, "shift_end") == 0 ||
-                  PyUnicode_CompareWithASCIIString(kind, "break_start") == 0;
-    int to_break = PyUnicode_CompareWithASCIIString(kind, "break_start") == 0;
+    if (PyUnicode_Check(kind)) {
+        if (PyUnicode_CompareWithASCIIString(kind, "shift_start") == 0) c->shifts_on++;
+        else if (PyUnicode_CompareWithASCIIString(kind, "shift_end") == 0) c->shifts_on--;
+        else if (PyUnicode_CompareWithASCIIString(kind, "break_start") == 0) c->breaks_on++;
+        else if (PyUnicode_CompareWithASCIIString(kind, "break_end") == 0) c->breaks_on--;
+    }
     Py_DECREF(kind);
     if (rc < 0) return -1;
-    if (closing) {
+    int is_open = c->shifts_on > 0 && c->breaks_on == 0;
+    if (!is_open) {
         c->open = 0;
+        int label = c->shifts_on > 0 ? S_BREAK : S_OFF;
         for (Py_ssize_t k = 0; k < c->nw; k++) {
             Worker *w = &c->w[k];
             if (w->order != O_NONE && !w->paused) {
                 if (pause_order(c, k) < 0) return -1;
                 w->paused = 1;
             }
-            if (set_state(c, k, to_break ? S_BREAK : S_OFF, w->order != O_NONE ? w->area : -1) < 0) return -1;
+            if (set_state(c, k, label, w->order != O_NONE ? w->area : -1) < 0) return -1;
         }
-    } else {
+    } else if (!c->open) {
         c->open = 1;
         for (Py_ssize_t k = 0; k < c->nw; k++) {
             Worker *w = &c->w[k];
@@ -606,21 +655,35 @@ static int doubles(PyObject *cfg, const char *key, Py_ssize_t n, double **out) {
     if (v == NULL) return -1;
     *out = PyMem_Calloc((size_t)(n ? n : 1), sizeof(double));
     if (*out == NULL) return (PyErr_NoMemory(), -1);
-    for (Py_ssize_t i = 0; i < n; i++) (*out)[i] = PyFloat_AsDouble(PyList_GET_ITEM(v, i));
-    return PyErr_Occurred() ? -1 : 0;
+    for (Py_ssize_t i = 0; i < n; i++)
+        if (((*out)[i] = PyFloat_AsDouble(PyList_GET_ITEM(v, i))) == -1.0 && PyErr_Occurred()) return -1;
+    return 0;
 }
 
-static int indices(PyObject *cfg, const char *key, Py_ssize_t n, Py_ssize_t **out) {
+/* An index in [lo, hi) from a Python int; -1 with an exception set otherwise. */
+static int index_of(PyObject *o, const char *key, Py_ssize_t lo, Py_ssize_t hi, Py_ssize_t *out) {
+    Py_ssize_t v = PyLong_AsSsize_t(o);
+    if (v == -1 && PyErr_Occurred()) return -1;
+    if (v < lo || v >= hi) {
+        PyErr_Format(PyExc_ValueError, "native core: '%s' index %zd is not in [%zd, %zd)", key, v, lo, hi);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static int indices(PyObject *cfg, const char *key, Py_ssize_t n, Py_ssize_t lo, Py_ssize_t hi, Py_ssize_t **out) {
     PyObject *v = list_item(cfg, key, n);
     if (v == NULL) return -1;
     *out = PyMem_Calloc((size_t)(n ? n : 1), sizeof(Py_ssize_t));
     if (*out == NULL) return (PyErr_NoMemory(), -1);
-    for (Py_ssize_t i = 0; i < n; i++) (*out)[i] = PyLong_AsSsize_t(PyList_GET_ITEM(v, i));
-    return PyErr_Occurred() ? -1 : 0;
+    for (Py_ssize_t i = 0; i < n; i++)
+        if (index_of(PyList_GET_ITEM(v, i), key, lo, hi, &(*out)[i]) < 0) return -1;
+    return 0;
 }
 
-/* A list of lists of indices as CSR arrays (start has n + 1 entries). */
-static int csr(PyObject *cfg, const char *key, Py_ssize_t n, Py_ssize_t **start, Py_ssize_t **flat) {
+/* A list of n lists of indices in [0, hi) as CSR arrays (start has n + 1 entries). */
+static int csr(PyObject *cfg, const char *key, Py_ssize_t n, Py_ssize_t hi, Py_ssize_t **start, Py_ssize_t **flat) {
     PyObject *v = list_item(cfg, key, n);
     if (v == NULL) return -1;
     Py_ssize_t total = 0;
@@ -636,19 +699,42 @@ static int csr(PyObject *cfg, const char *key, Py_ssize_t n, Py_ssize_t **start,
     for (Py_ssize_t i = 0; i < n; i++) {
         PyObject *row = PyList_GET_ITEM(v, i);
         (*start)[i] = p;
-        for (Py_ssize_t j = 0; j < PyList_GET_SIZE(row); j++) (*flat)[p++] = PyLong_AsSsize_t(PyList_GET_ITEM(row, j));
+        for (Py_ssize_t j = 0; j < PyList_GET_SIZE(row); j++)
+            if (index_of(PyList_GET_ITEM(row, j), key, 0, hi, &(*flat)[p++]) < 0) return -1;
     }
     (*start)[n] = p;
-    return PyErr_Occurred() ? -1 : 0;
+    return 0;
 }
 
-static int longs(PyObject *cfg, const char *key, Py_ssize_t n, long **out) {
+static int longs(PyObject *cfg, const char *key, Py_ssize_t n, long lo, long **out) {
     PyObject *v = list_item(cfg, key, n);
     if (v == NULL) return -1;
     *out = PyMem_Calloc((size_t)(n ? n : 1), sizeof(long));
     if (*out == NULL) return (PyErr_NoMemory(), -1);
-    for (Py_ssize_t i = 0; i < n; i++) (*out)[i] = PyLong_AsLong(PyList_GET_ITEM(v, i));
-    return PyErr_Occurred() ? -1 : 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        long x = PyLong_AsLong(PyList_GET_ITEM(v, i));
+        if (x == -1 && PyErr_Occurred()) return -1;
+        if (x < lo) return (PyErr_Format(PyExc_ValueError, "native core: '%s' value %ld < %ld", key, x, lo), -1);
+        (*out)[i] = x;
+    }
+    return 0;
+}
+
+/* A NamedTuple type with `n` fields. */
+static int record_type(PyObject *o, const char *name, Py_ssize_t n) {
+    if (!PyType_Check(o) || !PyType_IsSubtype((PyTypeObject *)o, &PyTuple_Type)) {
+        PyErr_Format(PyExc_TypeError, "native core: '%s' must be a NamedTuple type", name);
+        return -1;
+    }
+    PyObject *f = PyObject_GetAttrString(o, "_fields");
+    int ok = f != NULL && PyTuple_Check(f) && PyTuple_GET_SIZE(f) == n;
+    Py_XDECREF(f);
+    if (!ok) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_TypeError, "native core: '%s' must have %zd fields", name, n);
+        return -1;
+    }
+    return 0;
 }
 
 static int setup(Core *c, PyObject *cfg) {
@@ -662,23 +748,27 @@ static int setup(Core *c, PyObject *cfg) {
     if (ties == NULL) return -1;
     for (Py_ssize_t i = 0; i < n; i++) {
         c->area_id[i] = PyList_GET_ITEM(ids, i); /* borrowed: cfg outlives the run */
+        if (!PyUnicode_Check(c->area_id[i])) return (PyErr_SetString(PyExc_TypeError, "native core: area ids are str"), -1);
         c->aties_f[i] = PyNumber_Float(PyList_GET_ITEM(ties, i));
         if (c->aties_f[i] == NULL) return -1;
     }
-    if (doubles(cfg, "area_x", n, &c->ax) < 0 || doubles(cfg, "area_y", n, &c->ay) < 0 ||
-        doubles(cfg, "area_height", n, &c->aheight) < 0 || indices(cfg, "area_kind", n, &c->akind) < 0 ||
-        indices(cfg, "area_group", n, &c->agroup) < 0 || longs(cfg, "remaining", n, &c->remaining) < 0 ||
-        csr(cfg, "successors", n, &c->succ_start, &c->succ) < 0)
-        return -1;
-    PyObject *members = list_item(cfg, "group_members", -1);
-    if (members == NULL) return -1;
-    Py_ssize_t ng = PyList_GET_SIZE(members);
-    if (longs(cfg, "group_members", ng, &c->group_members) < 0 ||
-        csr(cfg, "group_waiters", ng, &c->waiters_start, &c->waiters) < 0)
-        return -1;
     PyObject *kinds = item(cfg, "n_area_kinds");
     if (kinds == NULL) return -1;
     c->n_kinds = PyLong_AsSsize_t(kinds);
+    if (c->n_kinds < 0) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "native core: n_area_kinds must be >= 0");
+        return -1;
+    }
+    PyObject *members = list_item(cfg, "group_members", -1);
+    if (members == NULL) return -1;
+    Py_ssize_t ng = PyList_GET_SIZE(members);
+    if (doubles(cfg, "area_x", n, &c->ax) < 0 || doubles(cfg, "area_y", n, &c->ay) < 0 ||
+        doubles(cfg, "area_height", n, &c->aheight) < 0 || indices(cfg, "area_kind", n, 0, c->n_kinds, &c->akind) < 0 ||
+        indices(cfg, "area_group", n, -1, ng, &c->agroup) < 0 || longs(cfg, "remaining", n, 0, &c->remaining) < 0 ||
+        csr(cfg, "successors", n, n, &c->succ_start, &c->succ) < 0 ||
+        longs(cfg, "group_members", ng, 0, &c->group_members) < 0 ||
+        csr(cfg, "group_waiters", ng, n, &c->waiters_start, &c->waiters) < 0)
+        return -1;
     c->blocked_by_kind = PyMem_Calloc((size_t)(c->n_kinds ? c->n_kinds : 1), sizeof(long));
     if (c->blocked_by_kind == NULL) return (PyErr_NoMemory(), -1);
     for (Py_ssize_t i = 0; i < n; i++)
@@ -694,6 +784,8 @@ static int setup(Core *c, PyObject *cfg) {
              *wk = list_item(cfg, "worker_kinds", nw), *entrance = item(cfg, "entrance");
     if (tools == NULL || robots == NULL || wk == NULL || entrance == NULL) return -1;
     double ex, ey;
+    if (!PyTuple_Check(entrance))
+        return (PyErr_SetString(PyExc_TypeError, "native core: entrance is an (x, y) tuple"), -1);
     if (!PyArg_ParseTuple(entrance, "dd", &ex, &ey)) return -1;
     c->w = PyMem_Calloc((size_t)(nw ? nw : 1), sizeof(Worker));
     c->wid = PyMem_Calloc((size_t)(nw ? nw : 1), sizeof(PyObject *));
@@ -703,6 +795,8 @@ static int setup(Core *c, PyObject *cfg) {
         Worker *w = &c->w[k];
         c->wid[k] = PyList_GET_ITEM(wids, k);
         c->tool[k] = PyList_GET_ITEM(tools, k);
+        if (!PyUnicode_Check(c->wid[k]) || !PyUnicode_Check(c->tool[k]))
+            return (PyErr_SetString(PyExc_TypeError, "native core: worker ids and tool names are str"), -1);
         w->x = ex;
         w->y = ey;
         w->state = S_OFF;
@@ -710,7 +804,7 @@ static int setup(Core *c, PyObject *cfg) {
         w->order_area = -1;
         w->is_free = 1;
         w->seg_start = NAN;
-        w->robot = PyObject_IsTrue(PyList_GET_ITEM(robots, k));
+        if ((w->robot = PyObject_IsTrue(PyList_GET_ITEM(robots, k))) < 0) return -1;
         PyObject *ks = PyList_GET_ITEM(wk, k);
         if (ks == Py_None) {
             w->n_kinds = -1;
@@ -719,37 +813,41 @@ static int setup(Core *c, PyObject *cfg) {
             w->n_kinds = PyList_GET_SIZE(ks);
             w->kinds = PyMem_Calloc((size_t)(w->n_kinds ? w->n_kinds : 1), sizeof(Py_ssize_t));
             if (w->kinds == NULL) return (PyErr_NoMemory(), -1);
-            for (Py_ssize_t j = 0; j < w->n_kinds; j++) w->kinds[j] = PyLong_AsSsize_t(PyList_GET_ITEM(ks, j));
+            for (Py_ssize_t j = 0; j < w->n_kinds; j++) /* -1: a kind no area has */
+                if (index_of(PyList_GET_ITEM(ks, j), "worker_kinds", -1, c->n_kinds, &w->kinds[j]) < 0) return -1;
         }
     }
-    if (PyErr_Occurred()) return -1;
-    /* callbacks, sinks, record types, strings (all borrowed from cfg) */
-    const char *objs[] = {"add", "pick", "pick_kinds", "walk", "tie", "transitions", "events", "intervals", "paths",
-                          "postures", "Event", "StateInterval", "PathRecord", "PostureExposure", "dispatch_name",
-                          "walk_label", "nan"};
-    PyObject *o[17];
-    for (int j = 0; j < 17; j++)
+    /* callbacks, sinks, record types, strings (all borrowed from cfg, but the iterator) */
+    const char *objs[] = {"add", "pick", "pick_kinds", "walk", "unreachable", "tie", "transitions", "events",
+                          "intervals", "paths", "postures", "Event", "StateInterval", "PathRecord",
+                          "PostureExposure", "dispatch_name", "walk_label", "nan"};
+    enum { N_OBJS = sizeof(objs) / sizeof(objs[0]) };
+    PyObject *o[N_OBJS];
+    for (int j = 0; j < N_OBJS; j++)
         if ((o[j] = item(cfg, objs[j])) == NULL) return -1;
     c->add = o[0];
     c->pick = o[1];
     c->kinds_list = o[2];
     c->walk = o[3];
-    c->tie = o[4];
-    c->transitions = o[5];
-    c->events = o[6];
-    c->intervals = o[7];
-    c->paths = o[8];
-    c->postures = o[9];
-    for (int j = 10; j < 14; j++)
-        if (!PyType_Check(o[j]) || !PyType_IsSubtype((PyTypeObject *)o[j], &PyTuple_Type))
-            return (PyErr_Format(PyExc_TypeError, "native core: '%s' must be a NamedTuple type", objs[j]), -1);
-    c->t_event = (PyTypeObject *)o[10];
-    c->t_interval = (PyTypeObject *)o[11];
-    c->t_path = (PyTypeObject *)o[12];
-    c->t_posture = (PyTypeObject *)o[13];
-    c->dispatch_name = o[14];
-    c->walk_label = o[15];
-    c->nan = o[16];
+    c->unreachable = o[4];
+    c->tie = o[5];
+    if ((c->transitions = PyObject_GetIter(o[6])) == NULL) return -1;
+    c->events = o[7];
+    c->intervals = o[8];
+    c->paths = o[9];
+    c->postures = o[10];
+    const Py_ssize_t fields[4] = {9, 5, 4, 8};
+    for (int j = 0; j < 4; j++)
+        if (record_type(o[11 + j], objs[11 + j], fields[j]) < 0) return -1;
+    c->t_event = (PyTypeObject *)o[11];
+    c->t_interval = (PyTypeObject *)o[12];
+    c->t_path = (PyTypeObject *)o[13];
+    c->t_posture = (PyTypeObject *)o[14];
+    c->dispatch_name = o[15];
+    c->walk_label = o[16];
+    c->nan = o[17];
+    if (!PyUnicode_Check(c->dispatch_name) || !PyUnicode_Check(c->walk_label) || !PyFloat_Check(c->nan))
+        return (PyErr_SetString(PyExc_TypeError, "native core: dispatch_name, walk_label are str, nan a float"), -1);
     if (!PyList_Check(c->intervals) || !PyList_Check(c->paths) || !PyList_Check(c->postures))
         return (PyErr_SetString(PyExc_TypeError, "native core: intervals, paths, postures must be lists"), -1);
     if (c->kinds_list != Py_None && (!PyList_Check(c->kinds_list) || PyList_GET_SIZE(c->kinds_list) != nw))
@@ -758,13 +856,13 @@ static int setup(Core *c, PyObject *cfg) {
         return -1;
     PyObject *first = item(cfg, "first_seq");
     if (first == NULL) return -1;
-    c->n_events = PyLong_AsLongLong(first);
+    if ((c->n_events = PyLong_AsLongLong(first)) == -1 && PyErr_Occurred()) return -1;
     if ((c->empty = PyUnicode_FromString("")) == NULL) return -1;
     for (int j = 0; j < N_STATES; j++)
         if ((c->state_str[j] = PyUnicode_InternFromString(STATE_NAMES[j])) == NULL) return -1;
     for (int j = 0; j < N_KINDS; j++)
         if ((c->kind_str[j] = PyUnicode_InternFromString(KIND_NAMES[j])) == NULL) return -1;
-    return PyErr_Occurred() ? -1 : 0;
+    return 0;
 }
 
 static void teardown(Core *c) {
@@ -778,6 +876,7 @@ static void teardown(Core *c) {
                     c->w, c->wid, c->tool, c->heap};
     for (size_t j = 0; j < sizeof(bufs) / sizeof(bufs[0]); j++) PyMem_Free(bufs[j]);
     Py_XDECREF(c->cal_kind);
+    Py_XDECREF(c->transitions);
     Py_XDECREF(c->events_append);
     Py_XDECREF(c->empty);
     for (int j = 0; j < N_STATES; j++) Py_XDECREF(c->state_str[j]);

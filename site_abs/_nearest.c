@@ -56,18 +56,30 @@ static void index_dealloc(Index *s) {
 static int index_init(Index *s, PyObject *args, PyObject *kwds) {
     static char *kw[] = {"xs", "ys", "x0", "y0", "cell", "nx", "ny", NULL};
     PyObject *xs, *ys;
-    if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!O!dddnn", kw, &PyList_Type, &xs, &PyList_Type, &ys, &s->x0, &s->y0,
-                                     &s->cell, &s->nx, &s->ny))
+    double x0, y0, cell;
+    Py_ssize_t nx, ny;
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!O!dddnn", kw, &PyList_Type, &xs, &PyList_Type, &ys, &x0, &y0,
+                                     &cell, &nx, &ny))
         return -1;
-    if (s->xs != NULL) {
+    if (s->xs != NULL) { /* checked before anything of the live index is touched */
         PyErr_SetString(PyExc_RuntimeError, "NearestIndex is already initialised");
         return -1;
     }
     Py_ssize_t n = PyList_GET_SIZE(xs);
-    if (PyList_GET_SIZE(ys) != n || s->nx < 1 || s->ny < 1 || !(s->cell > 0.0)) {
-        PyErr_SetString(PyExc_ValueError, "NearestIndex: len(xs) == len(ys), nx, ny >= 1 and cell > 0");
+    if (PyList_GET_SIZE(ys) != n || nx < 1 || ny < 1 || !(cell > 0.0) || !isfinite(cell) || !isfinite(x0) ||
+        !isfinite(y0)) {
+        PyErr_SetString(PyExc_ValueError, "NearestIndex: len(xs) == len(ys), nx, ny >= 1, finite cell > 0, x0, y0");
         return -1;
     }
+    if (nx > PY_SSIZE_T_MAX / ny || (size_t)(nx * ny) > PY_SSIZE_T_MAX / sizeof(Bucket)) {
+        PyErr_SetString(PyExc_OverflowError, "NearestIndex: grid too large");
+        return -1;
+    }
+    s->x0 = x0;
+    s->y0 = y0;
+    s->cell = cell;
+    s->nx = nx;
+    s->ny = ny;
     s->n = n;
     size_t m = (size_t)(n ? n : 1);
     s->xs = PyMem_Malloc(m * sizeof(double));
@@ -83,13 +95,19 @@ static int index_init(Index *s, PyObject *args, PyObject *kwds) {
     }
     for (Py_ssize_t i = 0; i < n; i++) {
         s->xs[i] = PyFloat_AsDouble(PyList_GET_ITEM(xs, i));
+        if (s->xs[i] == -1.0 && PyErr_Occurred()) return -1;
         s->ys[i] = PyFloat_AsDouble(PyList_GET_ITEM(ys, i));
+        if (s->ys[i] == -1.0 && PyErr_Occurred()) return -1;
+        if (!isfinite(s->xs[i]) || !isfinite(s->ys[i])) {
+            PyErr_Format(PyExc_ValueError, "NearestIndex: area %zd is not at a finite point", i);
+            return -1;
+        }
         Py_ssize_t cx, cy;
         cell_xy(s, s->xs[i], s->ys[i], &cx, &cy);
         s->cell_of[i] = cx * s->ny + cy;
         s->slot[i] = -1;
     }
-    return PyErr_Occurred() ? -1 : 0;
+    return 0;
 }
 
 static PyObject *index_add(Index *s, PyObject *arg) {
@@ -156,15 +174,20 @@ static Py_ssize_t ring_search(const Index *s, double x, double y) {
                 if (yhi < s->ny) scan_cell(s, ix, yhi, x, y, &bd, &bi);
             }
         }
-        if (bi >= 0 && sqrt(bd) <= (double)r * s->cell + margin) return bi;
+        /* Strictly closer than anything outside ring r (an area on the ring's outer edge is exactly
+         * r * cell + margin away and may have the lower index), with slack for rounding. */
+        if (bi >= 0 && sqrt(bd) < (double)r * s->cell + margin - 1e-9 * s->cell) return bi;
     }
     return bi;
 }
 
 static PyObject *index_pick(Index *s, PyObject *const *args, Py_ssize_t nargs) {
     if (nargs != 2) return PyErr_Format(PyExc_TypeError, "pick(x, y) takes 2 arguments, %zd given", nargs);
-    double x = PyFloat_AsDouble(args[0]), y = PyFloat_AsDouble(args[1]);
-    if (PyErr_Occurred()) return NULL;
+    double x = PyFloat_AsDouble(args[0]);
+    if (x == -1.0 && PyErr_Occurred()) return NULL;
+    double y = PyFloat_AsDouble(args[1]);
+    if (y == -1.0 && PyErr_Occurred()) return NULL;
+    if (!isfinite(x) || !isfinite(y)) return PyErr_Format(PyExc_ValueError, "pick: (x, y) must be finite");
     if (s->count == 0) Py_RETURN_NONE;
     Py_ssize_t best = -1;
     if (s->count <= BRUTE) {

@@ -82,16 +82,18 @@ def _config(s: Scheduler, ex: SurrogateExecutor) -> dict[str, Any]:
     hypot, isfinite = math.hypot, math.isfinite
 
     def walk(k: int, i: int, x: float, y: float) -> tuple[float, tuple[tuple[float, float], ...], float, float]:
-        """(straight-line distance, path, path length, walk time) of worker ``k`` to area ``i``."""
+        """(straight-line distance, path, path length, walk time) of worker ``k`` to area ``i``; length inf
+        when there is no path (the core then calls ``unreachable``)."""
         a = areas[i]
         path, length = path_of((x, y), (a.x, a.y))
-        if not isfinite(length):
-            raise SimulationError(f"no walking path from ({x:.2f}, {y:.2f}) to area '{a.id}'")
         d = hypot(a.x - x, a.y - y)
-        if length > 1e-9:
+        if length > 1e-9 and isfinite(length):
             wid = ids[k]
             return d, path, length, walk_time(wid, a.id, walk_length(wid, a.id, path))
         return d, path, length, 0.0
+
+    def unreachable(k: int, i: int, x: float, y: float) -> None:
+        raise SimulationError(f"no walking path from ({x:.2f}, {y:.2f}) to area '{areas[i].id}'")
 
     def tie(k: int, i: int) -> tuple[TaskTiming, PhasePosture]:
         return tie_timing(TieOrder(crew[k], areas[i]))
@@ -113,7 +115,7 @@ def _config(s: Scheduler, ex: SurrogateExecutor) -> dict[str, Any]:
         "add": s.rule.add,
         "pick": s.rule.pick if s.router is None else s.router.pick_kinds,
         "pick_kinds": None if s.router is None else list(s.kinds),
-        "walk": walk, "tie": tie, "transitions": iter(s._calendar),
+        "walk": walk, "unreachable": unreachable, "tie": tie, "transitions": s._calendar,
         "events": s.events, "intervals": s.intervals, "paths": s.paths, "postures": ex.postures,
         "Event": Event, "StateInterval": StateInterval, "PathRecord": PathRecord, "PostureExposure": PostureExposure,
         "dispatch_name": sc.dispatch, "walk_label": ex.walk_label, "nan": NAN, "first_seq": s.n_events,

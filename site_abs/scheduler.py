@@ -44,6 +44,9 @@ if TYPE_CHECKING:
 PRIO_CALENDAR = 0
 PRIO_DISPATCH = 1
 _CAL, _DISPATCH = 0, 1
+#: What a calendar boundary does to the counters of running shifts and breaks.
+_CAL_STEP = {"shift_start": ("shifts_on", 1), "shift_end": ("shifts_on", -1),
+             "break_start": ("breaks_on", 1), "break_end": ("breaks_on", -1)}
 _BLOCKED, _RELEASED, _CLAIMED, _DONE = 0, 1, 2, 3
 
 
@@ -119,7 +122,8 @@ class Scheduler:
         self.seq = 0
         self.now = 0.0
         self.open = False
-        self.in_shift = False
+        self.shifts_on = 0  # shifts begun and not ended
+        self.breaks_on = 0  # breaks begun and not ended
         self.dispatch_pending = False
         self.done = 0
         self.blocked_left = sum(1 for r in self.remaining if r > 0)
@@ -268,17 +272,22 @@ class Scheduler:
 
     def _calendar_event(self, kind: str) -> None:
         self.emit(kind)
-        if kind in ("shift_end", "break_start"):
+        # Counters, not toggles: boundaries at one instant (a break that ends as its shift ends, two
+        # adjacent breaks, a break at the shift start) then give the right state in any order.
+        if kind in _CAL_STEP:
+            attr, step = _CAL_STEP[kind]
+            setattr(self, attr, getattr(self, attr) + step)
+        is_open = self.shifts_on > 0 and self.breaks_on == 0
+        if not is_open:
             self.open = False
-            self.in_shift = kind == "break_start"
+            label = "break" if self.shifts_on > 0 else "off"
             for w in self.workers:
                 if w.order is not None and not w.paused:
                     self.ex.pause(self.now, w.id)
                     w.paused = True
-                self.set_state(w, "break" if kind == "break_start" else "off", w.area if w.order else "")
-        else:
+                self.set_state(w, label, w.area if w.order else "")
+        elif not self.open:
             self.open = True
-            self.in_shift = True
             for w in self.workers:
                 if w.order is not None:
                     if w.paused:

@@ -263,3 +263,29 @@ def test_run_command_writes_outputs_atomically(tmp_path: Path, capsys) -> None:
     assert (tmp_path / "r" / "rep_001" / "events.csv").is_file()
     assert main(["run", str(ROOT / "tests" / "scenarios_bad" / "zero_ties.yaml"), "--out", str(tmp_path / "x")]) == 2
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("engine", ["python", "native"])
+@pytest.mark.parametrize(("shift", "finish_s"), [
+    # a break that ends as the shift ends: the shift is over, work goes on the next day (60 + 60 + 6 s)
+    ('{start: "07:00", end: "07:02", breaks: [{start: "07:01", end: "07:02"}]}', 2 * 86400 + 6),
+    # two adjacent breaks: one pause from 60 s to 300 s
+    ('{start: "07:00", end: "07:10", breaks: [{start: "07:01", end: "07:02"}, {start: "07:02", end: "07:05"}]}',
+     366),
+    # a break at the start of the shift: work starts at 60 s
+    ('{start: "07:00", end: "07:10", breaks: [{start: "07:00", end: "07:01"}]}', 186),
+])
+def test_calendar_boundaries_at_the_same_instant(tmp_path: Path, shift: str, finish_s: float, engine: str) -> None:
+    calendar = f"""
+  shifts:
+    - {shift}"""
+    areas = "  - {id: a, x: 0, y: 1, height: 0.5, ties: 12, kind: slab}"  # 126 s of work, no walk
+    sc = load_scenario_text(toy(tmp_path, areas, calendar=calendar), tmp_path / "toy.yaml")
+    res = simulate(sc, SurrogateExecutor(), engine=engine)
+    finish = next(e for e in res.events if e.kind == "finish")
+    assert finish.t_s == pytest.approx(finish_s)
+    assert sum(i.end_s - i.start_s for i in res.intervals if i.state == "working") == pytest.approx(126.0)
+    opened = list(sc.calendar.open_windows(finish.t_s + 1.0))
+    for i in res.intervals:  # no work outside the open windows
+        if i.state == "working":
+            assert any(a - 1e-9 <= i.start_s and i.end_s <= b + 1e-9 for a, b in opened), i

@@ -243,3 +243,28 @@ def test_start_offset_round_trips_and_old_files_stand_on_the_point(tmp_path: Pat
 def test_shipped_calibration_stands_behind_the_tie_point() -> None:
     off = load_calibration(ROOT / "models" / "rebar_tie").at(0.1).start_offset_m
     assert -0.8 < off[0] < -0.2 and abs(off[1]) < 0.1  # the start pose stands back from the tie point
+
+
+def test_a_stale_completion_never_matches_a_later_order(tmp_path: Path) -> None:
+    """Pause and resume at one instant can round the resumed completion a hair below the original one;
+    the original heap entry must then stay dead for the worker's next order (versions only grow)."""
+    post = PostureStats(0.0, 0.0, 0.0)
+    phases = {"approach": PhaseModel(Dist.constant(355.7605568141377), post),
+              "lower": PhaseModel(Dist.constant(0.0), post), "tie": PhaseModel(Dist.constant(0.0), post),
+              "rise": PhaseModel(Dist.constant(0.0), post)}
+    cal = Calibration("s", "test", (HeightPoint(0.5, 1, phases, Dist.constant(1.0)),), Dist.constant(1.0), "x")
+    areas = (_area(ties=1, area_id="a"), _area(ties=1, area_id="b"))
+    ex, worker = _executor_for(cal, tmp_path, areas=areas)  # 5 s for the one tie
+    work = ex.tie_timing(TieOrder(worker, areas[0]))[0].total_s
+    t0 = 28.962387396447298
+    # a pause instant where resuming at once rounds the completion below the first one (found by search)
+    p = next(q for q in (t0 + work * k / 10_000 for k in range(1, 10_000)) if q + (work - (q - t0)) < t0 + work)
+    ex.begin(t0, TieOrder(worker, areas[0]))
+    ex.pause(p, "w")
+    ex.resume(p, "w")  # a shift ends and the next starts at the same instant
+    first = ex.advance(p, math.inf)
+    assert first.t_s < t0 + work and first.reports[0].order.area.id == "a"
+    ex.begin(first.t_s, TieOrder(worker, areas[1]))  # the next order, as long again
+    second = ex.advance(first.t_s, math.inf)
+    assert second.reports[0].order.area.id == "b"
+    assert second.t_s == pytest.approx(first.t_s + work)  # not the stale entry one ulp after the start

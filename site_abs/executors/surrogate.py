@@ -123,6 +123,7 @@ class SurrogateExecutor(Executor):
     _stand: dict[str, Point] = field(default_factory=dict, repr=False)  # worker -> where it stands now [m]
     _heading: dict[str, float] = field(default_factory=dict, repr=False)  # worker -> heading [rad]
     _seq: int = 0
+    _versions: dict[str, int] = field(default_factory=dict, repr=False)  # worker -> last version handed out
     _sources: dict[str, str] = field(default_factory=dict, repr=False)
 
     def setup(self, scenario: Scenario, planner: PathPlanner, rng: np.random.Generator) -> None:
@@ -211,10 +212,16 @@ class SurrogateExecutor(Executor):
         else:
             act = _Active(order, self.walk_time(wid, order.area_id, self.walk_length(wid, order.area_id, order.path)),
                           0.0, t_s, 0)
-        prev = self._active.get(wid)
-        act.version = (prev.version + 1) if prev is not None else 0
+        act.version = self._bump(wid)
         self._active[wid] = act
         self._push(t_s + act.work_s, wid, act.version)
+
+    def _bump(self, wid: str) -> int:
+        """The worker's next version number. It only grows, so no heap entry of an earlier order or
+        segment can ever match a later one, even one that rounds to the same completion time."""
+        v = self._versions.get(wid, 0) + 1
+        self._versions[wid] = v
+        return v
 
     def _push(self, t_end: float, wid: str, version: int) -> None:
         heapq.heappush(self._heap, (t_end, self._seq, wid, version))
@@ -255,14 +262,14 @@ class SurrogateExecutor(Executor):
         self._segment_posture(act, t_s)
         act.done_s += t_s - act.seg_start
         act.seg_start = math.nan
-        act.version += 1
+        act.version = self._bump(worker)
 
     def resume(self, t_s: float, worker: str) -> None:
         act = self._active.get(worker)
         if act is None or not math.isnan(act.seg_start):
             return
         act.seg_start = t_s
-        act.version += 1
+        act.version = self._bump(worker)
         self._push(t_s + max(0.0, act.work_s - act.done_s), worker, act.version)
 
     def _segment_posture(self, act: _Active, t_s: float) -> None:
