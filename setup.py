@@ -10,6 +10,7 @@ _FLAGS = [] if sys.platform == "win32" else ["-O2", "-ffp-contract=off", "-fno-f
 
 setup(ext_modules=[
     Extension("workers._kernel", ["workers/_kernel.c"], extra_compile_args=_FLAGS),
-    Extension("site_abs._des", ["site_abs/_des.c"], extra_compile_args=_FLAGS),
+    Extension("site_abs._des", ["site_abs/_des.c", "site_abs/_des_setup.c"], depends=["site_abs/_des.h"],
+              extra_compile_args=_FLAGS),
     Extension("site_abs._nearest", ["site_abs/_nearest.c"], extra_compile_args=_FLAGS),
 ])

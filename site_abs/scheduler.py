@@ -27,13 +27,13 @@ from site_abs.dispatch import KindRouter, make_rule
 from site_abs.errors import SimulationError
 from site_abs.events import (
     NAN,
-    AreaInfo,
     Event,
     PathRecord,
     RunResult,
     StateInterval,
 )
 from site_abs.executors.base import Executor, Report, TieOrder, WalkOrder
+from site_abs.run_result import build_result
 from site_abs.scenario import Scenario
 from site_abs.site import PathPlanner
 
@@ -63,17 +63,6 @@ class _Worker:
     order_start: float = 0.0
     paused: bool = False
     announced: str = ""  # last "idle"/"wait" event logged for this worker since its last order
-
-
-def planned_finish_times(scenario: Scenario) -> dict[str, float]:
-    """Planner's finish time per area: schedule order at the plan rate with the whole crew [s]."""
-    rate = scenario.plan_ties_per_worker_hour
-    if rate is None:  # no plan given: the crew's mean tool rate, i.e. pure tying time
-        rate = float(np.mean([w.tool.tie_rate_per_min for w in scenario.crew])) * 60.0
-    crew_rate_per_s = rate * len(scenario.crew) / 3600.0
-    cum = np.cumsum([a.ties for a in scenario.areas]) / crew_rate_per_s
-    times = scenario.calendar.work_to_times([float(v) for v in cum])
-    return {a.id: t for a, t in zip(scenario.areas, times, strict=True)}
 
 
 class Scheduler:
@@ -349,20 +338,8 @@ class Scheduler:
         return self._result()
 
     def _result(self) -> RunResult:
-        sc = self.sc
-        windows = [(a, b) for a, b in sc.calendar.open_windows(self.now)]
-        return RunResult(
-            scenario_name=sc.name, variant=sc.variant, seed=self.seed, executor=self.ex.name,
-            events=self.events, intervals=self.intervals, postures=list(self.ex.postures), paths=self.paths,
-            planned_finish_s=planned_finish_times(sc),
-            areas={a.id: AreaInfo(a.x, a.y, a.height_m, a.ties, a.kind, a.group) for a in sc.areas},
-            site_bounds=sc.site.bounds, obstacles=[o.box for o in sc.site.obstacles],
-            workers={w.id: w.kind for w in sc.crew},
-            shifts=windows,
-            meta={**self.ex.meta(), "dispatch": sc.dispatch, "makespan_s": self.now,
-                  "scenario_file": str(sc.path), "time_origin": "t=0 is the start of the first shift of day 0",
-                  "clock_origin_s": sc.calendar.origin_s},
-        )
+        return build_result(self.sc, self.seed, self.ex.name, self.ex.meta(), self.now, self.events,
+                            self.intervals, list(self.ex.postures), self.paths)
 
 
 def simulate(scenario: Scenario, executor: Executor, seed: int | None = None,
