@@ -33,15 +33,7 @@ def site_map(result: RunResult, workers: list[str]) -> str:
     aspect = (y1 - y0) / max(x1 - x0, 1e-6)
     with figure(12.0, float(np.clip(4.6 * aspect + 1.2, 3.0, 10.0)), ncols=2) as (fig, (ax, ax2)):
         _frame(ax, result)
-        cmap = _worker_colours(workers)
-        segs, cols = [], []
-        for p in result.paths:
-            if len(p.xy) >= 2:
-                segs.append(np.asarray(p.xy))
-                cols.append(cmap.get(p.worker, "#000000"))
-        if segs:
-            ax.add_collection(LineCollection(segs, colors=cols, linewidths=0.8,
-                                         alpha=float(np.clip(20.0 / len(segs), 0.15, 0.8))))
+        _paths(ax, result, _worker_colours(workers))
         finish = area_finish_times(result.events)
         done = [(a.x, a.y, hours(finish[k])) for k, a in result.areas.items() if k in finish]
         todo = [(a.x, a.y) for k, a in result.areas.items() if k not in finish]
@@ -57,6 +49,31 @@ def site_map(result: RunResult, workers: list[str]) -> str:
         ax.set_title("areas by finish time, walked paths, obstacles")
         _heat(ax2, result)
         return png_data_uri(fig)
+
+
+#: Above this many walked paths each worker's paths are one polyline (NaN-separated) instead of a
+#: collection of lines: the same picture, drawn in a fraction of the time for 10^5 paths.
+MERGE_PATHS = 2_000
+
+
+def _paths(ax, result: RunResult, cmap: dict[str, str]) -> None:
+    walked = [p for p in result.paths if len(p.xy) >= 2]
+    if not walked:
+        return
+    alpha = float(np.clip(20.0 / len(walked), 0.15, 0.8))
+    if len(walked) <= MERGE_PATHS:
+        ax.add_collection(LineCollection([np.asarray(p.xy) for p in walked], linewidths=0.8, alpha=alpha,
+                                         colors=[cmap.get(p.worker, "#000000") for p in walked]))
+        return
+    by_worker: dict[str, list[tuple[float, float]]] = {}
+    gap = (float("nan"), float("nan"))
+    for p in walked:
+        pts = by_worker.setdefault(p.worker, [])
+        pts.extend(p.xy)
+        pts.append(gap)
+    for w, pts in by_worker.items():
+        xy = np.asarray(pts)
+        ax.plot(xy[:, 0], xy[:, 1], color=cmap.get(w, "#000000"), linewidth=0.8, alpha=alpha)
 
 
 def _heat(ax, result: RunResult) -> None:
