@@ -261,7 +261,8 @@ _SCENARIOS: dict[str, Any] = {}  # per-process cache: path -> loaded Scenario (f
 
 
 def run_job(job: ReplicationJob) -> dict[str, Any]:
-    """Run one replication and return its metrics (:func:`site_abs.metrics.compute_metrics`)."""
+    """Run one replication and return its metrics (:func:`site_abs.metrics.compute_metrics` without the
+    per-area table, which no comparison uses)."""
     from site_abs.executors import make_executor
     from site_abs.metrics import compute_metrics
     from site_abs.scenario import apply_variant, with_overrides
@@ -271,7 +272,7 @@ def run_job(job: ReplicationJob) -> dict[str, Any]:
     if job.executor != sc.executor:
         sc = with_overrides(sc, executor=job.executor)
     result = simulate(sc, make_executor(sc.executor), seed=job.seed)
-    return compute_metrics(result)
+    return compute_metrics(result, per_area=False)
 
 
 def run_comparison(paths: Sequence[str | Path], replications: int | None = None, confidence: float = 0.95,

@@ -55,8 +55,11 @@ __all__ = [
 ]
 
 
-def compute_metrics(result: RunResult, config: MetricsConfig | None = None) -> dict[str, Any]:
-    """All metrics of one run as a JSON-ready dict (no NaN: undefined values are null, see ``notes``)."""
+def compute_metrics(result: RunResult, config: MetricsConfig | None = None, per_area: bool = True) -> dict[str, Any]:
+    """All metrics of one run as a JSON-ready dict (no NaN: undefined values are null, see ``notes``).
+
+    ``per_area=False`` leaves out the one table that grows with the site, ``progress.areas`` (a row per
+    area); sweeps store their runs that way, everything they compare is kept."""
     cfg = config or MetricsConfig()
     notes = Notes()
     workers = worker_ids(result)
@@ -94,7 +97,7 @@ def compute_metrics(result: RunResult, config: MetricsConfig | None = None) -> d
         "conflicts": conflicts(result),
         "incidents": incidents(result),
         "by_height": ties_by_height(result, ties, cfg, notes),
-        "progress": progress(result, finishes, start_s, makespan, notes),
+        "progress": progress(result, finishes, start_s, makespan, notes, per_area),
         "per_worker": per_worker(result, workers, labour, ties, notes),
     }
     out["notes"] = dict(sorted(notes.items.items()))

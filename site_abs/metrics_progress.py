@@ -10,9 +10,10 @@ from site_abs.metrics_nulls import Notes
 
 
 def progress(result: RunResult, finishes: dict[str, float], start_s: float, makespan: float | None,
-             notes: Notes) -> dict[str, Any]:
+             notes: Notes, per_area: bool = True) -> dict[str, Any]:
     """Per-area planned/actual finish and variance [s] (positive: late), planned makespan from ``start_s`` and
-    schedule variance = ``makespan`` - planned makespan; null reasons go to ``notes``."""
+    schedule variance = ``makespan`` - planned makespan; null reasons go to ``notes``. ``per_area=False``
+    leaves out the per-area rows (``areas``) and keeps the summary."""
     rows: list[dict[str, Any]] = []
     variances: list[float] = []
     planned_all: list[float] = []
@@ -28,7 +29,8 @@ def progress(result: RunResult, finishes: dict[str, float], start_s: float, make
             planned_all.append(planned)
         if var is not None:
             variances.append(var)
-        rows.append({"area": a, "planned_finish_s": planned, "actual_finish_s": actual, "variance_s": var})
+        if per_area:
+            rows.append({"area": a, "planned_finish_s": planned, "actual_finish_s": actual, "variance_s": var})
     if unfinished or unplanned:
         notes.items["progress.areas"] = (f"variance_s is null for {unfinished} unfinished area(s) and "
                                          f"{unplanned} without a planned finish")
@@ -38,11 +40,13 @@ def progress(result: RunResult, finishes: dict[str, float], start_s: float, make
     sv = makespan - planned_makespan if makespan is not None and planned_makespan is not None else None
     if sv is None:
         notes.items["progress.schedule_variance_s"] = "makespan or planned makespan undefined"
-    return {
+    out: dict[str, Any] = {
         "planned_makespan_s": planned_makespan, "schedule_variance_s": sv,
         "areas_on_time": sum(1 for v in variances if v <= 0.0),
         "areas_late": sum(1 for v in variances if v > 0.0),
         "mean_variance_s": sum(variances) / len(variances) if variances else None,
         "max_variance_s": max(variances) if variances else None,
-        "areas": rows,
     }
+    if per_area:
+        out["areas"] = rows
+    return out

@@ -141,7 +141,9 @@ def execute_job(job: SweepJob) -> RunOutcome:
         from site_abs.scheduler import simulate
 
         sc = _scenario_of(job)
-        metrics = compute_metrics(simulate(sc, make_executor(sc.executor), seed=job.seed))
+        # Without the per-area table: 0.2 MB per run of a 1,800-area site, which the parent would decode,
+        # encode and store for every run (benchmarks/bench_sweep.py); comparisons use the summaries.
+        metrics = compute_metrics(simulate(sc, make_executor(sc.executor), seed=job.seed), per_area=False)
         # The JSON form is what the store keeps and what is aggregated, so fresh and resumed runs agree.
         metrics = json.loads(json.dumps(metrics, allow_nan=False))
     except Exception as exc:  # noqa: BLE001 - reported per run; the sweep goes on

@@ -5,6 +5,9 @@ run that finished; a rerun with the same output folder loads them and runs only 
 counts for a planned job only if it was made from the same scenario file bytes (SHA-256) with the same
 overrides, seed and executor; a run file from another version of the scenario stops the sweep (use
 ``--fresh`` to discard old runs). Runs that the current grid does not contain are left alone.
+
+A run's ``metrics`` are those of ``metrics.json`` without the per-area table ``progress.areas`` (it
+grows with the site and no comparison uses it; ``site-abs run`` writes it for a single run).
 """
 
 from __future__ import annotations

@@ -221,3 +221,11 @@ def test_metrics_config_bands() -> None:
     assert cfg.band_label("knee") == "knee 0.3-0.7 m" and cfg.band_label("chest") == "chest >= 1.1 m"
     with pytest.raises(ValueError):
         MetricsConfig(band_edges_m=(0.5,), band_names=("a",))
+
+
+def test_metrics_without_the_per_area_table_keep_everything_else() -> None:
+    r = hand_built_result()
+    full, lean = compute_metrics(r), compute_metrics(r, per_area=False)
+    assert "areas" in full["progress"] and "areas" not in lean["progress"]
+    full["progress"].pop("areas")
+    assert lean == full
