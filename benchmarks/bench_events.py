@@ -4,7 +4,7 @@
 :mod:`site_abs.native_core`). The Python reference loop (``engine="python"``, the one the physics
 executor runs in) is timed beside it ("Py core"); all three must give the same run.
 
-    OMP_NUM_THREADS=1 python benchmarks/bench_events.py [--areas-side 50] [--workers 50] [--repeat 5]
+    OMP_NUM_THREADS=1 python benchmarks/bench_events.py [--areas-side 50] [--workers 50] [--repeat 15]
         [--dispatch schedule_order nearest lowest_height_first most_successors] [--scenario FILE]
 
 The SimPy model is the same model written the SimPy way: one process per worker, a calendar process
@@ -20,8 +20,9 @@ the posture records must match.
 Throughput = events in the log / CPU time of the whole run (setup, dispatch, sampling, logging; CPU
 time of this process, so other processes on a shared machine count less than in wall time), both
 models alternating in the same process, a fresh planner each run, the cyclic garbage collector off
-for both (our scheduler switches it off while it runs); medians over ``--repeat``. Bar: ours ≥ 2× SimPy.
-Compare the ratio, not the rates, on a busy machine.
+for both (our scheduler switches it off while it runs); CPU times are medians over ``--repeat``, the
+ratios the median of the per-repeat ratios (each repeat runs the three back to back). Bar: ours ≥ 2×
+SimPy. Compare the ratio, not the rates, on a busy machine.
 """
 
 from __future__ import annotations
@@ -326,7 +327,7 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=50)
     ap.add_argument("--skill", type=Path, default=ROOT / "models" / "rebar_tie")
     ap.add_argument("--dispatch", nargs="+", default=list(DISPATCH_RULES), choices=DISPATCH_RULES)
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=15)
     ap.add_argument("--profile", action="store_true",
                     help="also print where the time goes (cProfile, first dispatch rule): shares per module")
     args = ap.parse_args()
@@ -359,10 +360,13 @@ def main() -> int:
                      and same_postures(res.postures, model.postures) and same_postures(ref.postures, model.postures))
         n = len(res.events)
         a, p, b = statistics.median(ours), statistics.median(py_core), statistics.median(theirs)
-        ratio = b / a
+        # The ratio of each repeat (its three runs back to back, so a slower phase of the machine hits all
+        # three alike), then the median over repeats.
+        ratio = statistics.median(t / o for t, o in zip(theirs, ours, strict=True))
+        py_ratio = statistics.median(t / o for t, o in zip(theirs, py_core, strict=True))
         worst = min(worst, ratio)
         print(f"{rule:<20} {n:>8} {a:>10.3f} {p:>9.3f} {b:>11.3f} {n / a:>10.0f} {n / b:>10.0f} {ratio:>5.2f}x "
-              f"{b / p:>6.2f}x {'yes' if same else 'NO':>8}")
+              f"{py_ratio:>6.2f}x {'yes' if same else 'NO':>8}")
     print(f"lowest ratio ours / SimPy: {worst:.2f}x (bar >= 2x); 'Py core': the Python reference loop / SimPy")
     if args.profile:
         sc = with_overrides(base, dispatch=args.dispatch[0])

@@ -113,6 +113,8 @@ class SurrogateExecutor(Executor):
     _areas: list[AreaSpec] = field(default_factory=list, repr=False)
     _tables: dict[tuple[int, ToolSpec], TieTable] = field(default_factory=dict, repr=False)
     _posture: dict[int, list[tuple[tuple[float, float, float], ...]]] = field(default_factory=dict, repr=False)
+    _by_worker: dict[str, tuple[TieTable, list[tuple[tuple[float, float, float], ...]]]] = field(
+        default_factory=dict, repr=False)  # worker id -> its table and posture (from _tables / _posture)
     _cal: dict[str, Calibration] = field(default_factory=dict, repr=False)  # worker id -> calibration
     _by_height: dict[tuple[int, float], _Sampler] = field(default_factory=dict, repr=False)
     _heap: list[tuple[float, int, str, int]] = field(default_factory=list, repr=False)
@@ -127,6 +129,8 @@ class SurrogateExecutor(Executor):
     _sources: dict[str, str] = field(default_factory=dict, repr=False)
 
     def setup(self, scenario: Scenario, planner: PathPlanner, rng: np.random.Generator) -> None:
+        # Caches keyed by calibration object ids and area indices belong to one scenario.
+        self._by_height, self._tables, self._posture, self._by_worker = {}, {}, {}, {}
         self._areas = list(scenario.areas)
         self._ix = {a.id: i for i, a in enumerate(self._areas)}
         self._u = draw_area_uniforms(self._areas, rng)
@@ -183,7 +187,10 @@ class SurrogateExecutor(Executor):
     def tie_timing(self, order: TieOrder) -> tuple[TaskTiming, PhasePosture]:
         """Phase times of a tie order drawn from the calibration at its height, and its phase posture."""
         i = self._ix[order.area.id]
-        tab, post = self._table(order.worker)
+        tp = self._by_worker.get(order.worker.id)
+        if tp is None:  # once per worker: hashing the tool for the shared table each time costs more
+            tp = self._by_worker[order.worker.id] = self._table(order.worker)
+        tab, post = tp
         a, lo, t, r = tab.approach[i], tab.lower[i], tab.tie[i], tab.rise[i]
         pa, pl, pt, pr = post[i]
         return TaskTiming(a, lo, t, r), ((a,) + pa, (lo,) + pl, (t,) + pt, (r,) + pr)
