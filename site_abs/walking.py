@@ -9,6 +9,8 @@ walked, so playback is deterministic and can be paused anywhere.
 
 from __future__ import annotations
 
+import bisect
+import functools
 import math
 from dataclasses import dataclass
 
@@ -54,17 +56,42 @@ class Polyline:
     def length(self) -> float:
         return float(self.s[-1])
 
+    @functools.cached_property
+    def _lists(self) -> tuple[list[float], list[float], list[float]]:
+        return self.s.tolist(), self.xy[:, 0].tolist(), self.xy[:, 1].tolist()
+
     def at(self, s: float) -> np.ndarray:
         """Point at arc length ``s`` (clamped to the ends) [m]."""
         s = min(max(s, 0.0), self.length)
-        return np.array([np.interp(s, self.s, self.xy[:, 0]), np.interp(s, self.s, self.xy[:, 1])])
+        ss, xs, ys = self._lists
+        return np.array([interp1(s, ss, xs), interp1(s, ss, ys)])
 
     def heading(self, s: float, lookahead: float, fallback: float) -> float:
         """Direction of travel at ``s`` [rad]; ``fallback`` on a zero-length path."""
-        d = self.at(s + lookahead) - self.at(s - lookahead)
-        if float(np.hypot(d[0], d[1])) < 1e-6:
+        ss, xs, ys = self._lists
+        a, b = min(max(s - lookahead, 0.0), self.length), min(max(s + lookahead, 0.0), self.length)
+        dx, dy = interp1(b, ss, xs) - interp1(a, ss, xs), interp1(b, ss, ys) - interp1(a, ss, ys)
+        if float(np.hypot(dx, dy)) < 1e-6:
             return fallback
-        return math.atan2(float(d[1]), float(d[0]))
+        return math.atan2(dy, dx)
+
+
+def interp1(x: float, xp: list[float], fp: list[float]) -> float:
+    """``np.interp(x, xp, fp)`` for one x inside [xp[0], xp[-1]], with NumPy's float operations (so the same
+    bits) and none of its per-call overhead; the gait asks for three points per worker and control step."""
+    n = len(xp)
+    if x >= xp[-1]:
+        return fp[-1]
+    j = bisect.bisect_right(xp, x) - 1  # xp[j] <= x < xp[j + 1]
+    if j < 0:
+        return fp[0]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]) if j + 1 < n else 0.0
+    out = slope * (x - xp[j]) + fp[j]
+    if math.isnan(out):
+        out = slope * (x - xp[j + 1]) + fp[j + 1]
+        if math.isnan(out) and fp[j] == fp[j + 1]:
+            out = fp[j]
+    return out
 
 
 def gait_joints(s: float, cfg: GaitConfig) -> tuple[np.ndarray, float]:

@@ -93,3 +93,33 @@ def test_gait_moves_at_its_speed_and_swings_legs():
     hips = np.array([x[7 + 16] for x in q])
     assert hips.max() > 0.2 and hips.min() < -0.2
     assert all(np.isfinite(x).all() and 0.8 < x[2] <= 0.97 for x in q)
+
+
+def test_gait_interpolation_is_numpys_to_the_bit() -> None:
+    """walking.interp1 replaces np.interp on the per-step gait path; it must give the same floats."""
+    import random
+
+    from site_abs.walking import interp1
+
+    r = random.Random(0)
+    for _ in range(20_000):
+        k = r.randint(2, 6)
+        xp = sorted(r.uniform(0.0, 30.0) for _ in range(k))
+        xp[0] = 0.0
+        if r.random() < 0.1:
+            xp[1] = xp[0]  # a repeated vertex (zero-length leg)
+        fp = [r.uniform(-50.0, 50.0) for _ in range(k)]
+        x = r.uniform(0.0, xp[-1]) if r.random() < 0.9 else r.choice(xp)
+        assert interp1(x, xp, fp) == float(np.interp(x, xp, fp))
+
+
+def test_policy_mean_is_the_distribution_mode() -> None:
+    import torch
+
+    from workers.skills import Skill
+
+    sk = Skill.load(ROOT / "models" / "rebar_tie")
+    obs = np.random.default_rng(0).normal(size=(8, sk.obs_mean.shape[0])) * sk.obs_std + sk.obs_mean
+    with torch.no_grad():
+        mode = sk.policy.get_distribution(torch.as_tensor(sk.normalise(obs))).mode().numpy()
+    assert np.array_equal(sk.act(obs), np.clip(mode, -1.0, 1.0))

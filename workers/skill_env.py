@@ -9,6 +9,7 @@ added by the GAIL reward wrapper, which updates the same dict.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -56,9 +57,10 @@ class SkillEnvConfig:
     upright_height: float = 0.8  # root height counted as upright at the end of an episode [m]
     reward: TaskRewardConfig = field(default_factory=TaskRewardConfig)
 
-    @property
+    @functools.cached_property
     def residual_scales(self) -> np.ndarray:
-        """Per-joint residual scale [rad per unit action], shape (28,), JOINT_NAMES order."""
+        """Per-joint residual scale [rad per unit action], shape (28,), JOINT_NAMES order (read-only; built
+        once per config, the physics executor asks for it every control step)."""
         def scale(name: str) -> float:
             if "ankle" in name:
                 return self.residual_scale_ankles
@@ -68,7 +70,9 @@ class SkillEnvConfig:
                 return self.residual_scale_trunk
             return self.residual_scale
 
-        return np.array([scale(n) for n in JOINT_NAMES])
+        out = np.array([scale(n) for n in JOINT_NAMES])
+        out.flags.writeable = False
+        return out
 
 
 class SkillEnv(gym.Env[np.ndarray, np.ndarray]):

@@ -10,6 +10,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch
+from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy
 
 from workers.body import NUM_JOINTS
@@ -96,7 +97,15 @@ class Skill:
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Deterministic actions for a batch of raw observations (B, OBS_DIM) → (B, 28)."""
         x = torch.as_tensor(self.normalise(np.atleast_2d(obs)))
-        mean = self.policy.get_distribution(x).mode()  # the diagonal Gaussian's mean
+        p = self.policy
+        if isinstance(p.action_dist, DiagGaussianDistribution):
+            # The diagonal Gaussian's mode is its mean, the action net's output: the same tensor that
+            # get_distribution(x).mode() returns, without building a torch Normal every control step.
+            features = p.extract_features(x, p.pi_features_extractor)  # one extractor given: one tensor
+            assert isinstance(features, torch.Tensor)
+            mean = p.action_net(p.mlp_extractor.forward_actor(features))
+        else:  # pragma: no cover - our skills are trained with a diagonal Gaussian
+            mean = p.get_distribution(x).mode()
         return np.clip(mean.numpy(), -1.0, 1.0)
 
     def make_env(self, **overrides: Any) -> SkillEnv:
