@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -12,6 +12,7 @@ import numpy as np
 import torch
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.torch_layers import FlattenExtractor
 
 from workers.body import NUM_JOINTS
 from workers.errors import ModelFileError
@@ -49,6 +50,7 @@ class Skill:
     env_config: SkillEnvConfig
     library: ReferenceLibrary
     training: dict[str, Any]
+    _layers: list[tuple[torch.Tensor, torch.Tensor | None, bool]] | None = field(default=None, init=False, repr=False)
 
     @staticmethod
     def load(folder: str | Path) -> Skill:
@@ -97,16 +99,35 @@ class Skill:
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Deterministic actions for a batch of raw observations (B, OBS_DIM) → (B, 28)."""
         x = torch.as_tensor(self.normalise(np.atleast_2d(obs)))
-        p = self.policy
-        if isinstance(p.action_dist, DiagGaussianDistribution):
-            # The diagonal Gaussian's mode is its mean, the action net's output: the same tensor that
-            # get_distribution(x).mode() returns, without building a torch Normal every control step.
-            features = p.extract_features(x, p.pi_features_extractor)  # one extractor given: one tensor
-            assert isinstance(features, torch.Tensor)
-            mean = p.action_net(p.mlp_extractor.forward_actor(features))
-        else:  # pragma: no cover - our skills are trained with a diagonal Gaussian
-            mean = p.get_distribution(x).mode()
+        layers = self._actor_layers()
+        if layers:
+            # The diagonal Gaussian's mode is its mean, the action net's output: the same torch operations
+            # as get_distribution(x).mode(), without nn.Module dispatch and a torch Normal every step.
+            mean = x
+            for w, b, tanh in layers:
+                mean = torch.nn.functional.linear(mean, w, b)
+                if tanh:
+                    mean = torch.tanh(mean)
+        else:  # pragma: no cover - another network shape: SB3's own path
+            mean = self.policy.get_distribution(x).mode()
         return np.clip(mean.numpy(), -1.0, 1.0)
+
+    def _actor_layers(self) -> list[tuple[torch.Tensor, torch.Tensor | None, bool]]:
+        """(weight, bias, tanh after) of the actor, input to mean action; [] unless the policy is the
+        Flatten -> (Linear, Tanh)* -> Linear -> diagonal Gaussian that ``build_policy`` makes."""
+        if self._layers is None:
+            p = self.policy
+            mods = [*p.mlp_extractor.policy_net, p.action_net]
+            ok = (isinstance(p.action_dist, DiagGaussianDistribution)
+                  and isinstance(p.pi_features_extractor, FlattenExtractor)
+                  and all(isinstance(m, torch.nn.Linear | torch.nn.Tanh) for m in mods)
+                  and isinstance(mods[-1], torch.nn.Linear))
+            layers: list[tuple[torch.Tensor, torch.Tensor | None, bool]] = []
+            for k, m in enumerate(mods if ok else []):
+                if isinstance(m, torch.nn.Linear):
+                    layers.append((m.weight, m.bias, k + 1 < len(mods) and isinstance(mods[k + 1], torch.nn.Tanh)))
+            self._layers = layers
+        return self._layers
 
     def make_env(self, **overrides: Any) -> SkillEnv:
         import dataclasses
