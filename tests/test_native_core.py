@@ -8,7 +8,9 @@ the errors, and the streaming event sink.
 from __future__ import annotations
 
 import math
+import random
 from pathlib import Path
+from typing import Any
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -22,11 +24,11 @@ from site_abs.executors.physics import PhysicsExecutor
 from site_abs.executors.surrogate import SurrogateExecutor
 from site_abs.scenario import apply_variant, load_scenario, load_scenario_text, with_overrides
 from site_abs.scheduler import simulate
+from workers.errors import SiteAbsError
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEDULES = sorted((ROOT / "schedules").glob("*.yaml"))
 HUMAN, ROBOT = ROOT / "models" / "rebar_tie", ROOT / "models" / "arm_pick_place"
-RAN: list[int] = []  # event counts of the random scenarios that ran (the generator must mostly make runnable ones)
 
 
 def _rows(records) -> list[tuple]:
@@ -66,45 +68,65 @@ def test_engines_agree_on_every_shipped_schedule_variant_and_rule(path: Path) ->
             _same_run(with_overrides(sc, dispatch=rule))
 
 
-@st.composite
-def scenarios(draw: st.DrawFn) -> str:
-    n = draw(st.integers(1, 30))
-    early = draw(st.integers(0, n))  # areas 0..early-1 may form groups and wait only for each other
+class _Pick:
+    """Choices for :func:`scenario_text` from a Hypothesis ``draw`` or from a ``random.Random``."""
+
+    def __init__(self, draw: Any = None, rng: random.Random | None = None) -> None:
+        self.draw, self.rng = draw, rng
+
+    def int(self, a: int, b: int) -> int:
+        return self.draw(st.integers(a, b)) if self.draw else self.rng.randint(a, b)  # type: ignore[union-attr]
+
+    def float(self, a: float, b: float) -> float:
+        return self.draw(st.floats(a, b)) if self.draw else self.rng.uniform(a, b)  # type: ignore[union-attr]
+
+    def choice(self, seq: list[Any]) -> Any:
+        return self.draw(st.sampled_from(seq)) if self.draw else self.rng.choice(seq)  # type: ignore[union-attr]
+
+    def bool(self) -> bool:
+        return self.draw(st.booleans()) if self.draw else self.rng.random() < 0.5  # type: ignore[union-attr]
+
+
+def scenario_text(pick: _Pick) -> str:
+    """A random small scenario; ``pick`` draws the choices (Hypothesis in the property test, a seeded
+    random.Random in the coverage test)."""
+    n = pick.int(1, 30)
+    early = pick.int(0, n)  # areas 0..early-1 may form groups and wait only for each other
     lines, groups = [], set()
     for i in range(n):
-        kind = draw(st.sampled_from(["slab", "slab", "wall", "table", "spacers"]))
-        preds = sorted(set(draw(st.lists(st.integers(0, i - 1), max_size=2)))) if i else []
+        kind = pick.choice(["slab", "slab", "wall", "table", "spacers"])
+        preds = sorted({pick.int(0, i - 1) for _ in range(pick.int(0, 2))}) if i else []
         names = [f"a{j}" for j in preds]
-        group = draw(st.sampled_from(["", "", "g1", "g2"])) if i < early else ""
+        group = pick.choice(["", "", "g1", "g2"]) if i < early else ""
         if group:
             groups.add(group)
-        if i >= early and groups and draw(st.booleans()):
-            names.append(draw(st.sampled_from(sorted(groups))))  # a whole group first
-        x = draw(st.floats(0.5, 19.5))
+        if i >= early and groups and pick.bool():
+            names.append(pick.choice(sorted(groups)))  # a whole group first
+        x = pick.float(0.5, 19.5)
         # keep clear of the obstacle box [8, 3, 10, 6] and its 0.2 m clearance
-        y = draw(st.floats(0.5, 9.5)) if not 7.7 < x < 10.3 else draw(st.sampled_from([1.0, 2.0, 7.0, 9.0]))
+        y = pick.float(0.5, 9.5) if not 7.7 < x < 10.3 else pick.choice([1.0, 2.0, 7.0, 9.0])
         lines.append(
             f"  - {{id: a{i}, x: {x:.3f}, y: {y:.3f}, "
-            f"height: {draw(st.sampled_from([0.05, 0.1, 0.3, 0.8, 1.2, 1.5]))}, ties: {draw(st.integers(1, 30))}, "
+            f"height: {pick.choice([0.05, 0.1, 0.3, 0.8, 1.2, 1.5])}, ties: {pick.int(1, 30)}, "
             f"kind: {kind}" + (f", group: {group}" if group else "")
             + (f", predecessors: [{', '.join(names)}]" if names else "") + "}")
-    humans = draw(st.integers(1, 4))
-    robot = draw(st.booleans())
+    humans = pick.int(1, 4)
+    robot = pick.bool()
     crew = [f"    - {{id: h, count: {humans}, skill: {HUMAN}, tool: tying_gun"
-            + (", works: [slab, wall, table]" if robot and draw(st.booleans()) else "") + "}"]
+            + (", works: [slab, wall, table]" if robot and pick.bool() else "") + "}"]
     if robot:
-        crew.append(f"    - {{id: r, count: {draw(st.integers(1, 2))}, kind: robot, skill: {ROBOT}, tool: robot_gripper}}")
+        crew.append(f"    - {{id: r, count: {pick.int(1, 2)}, kind: robot, skill: {ROBOT}, tool: robot_gripper}}")
     # Short shifts and breaks: work is cut by breaks and shift ends again and again.
-    start = draw(st.integers(0, 50))
-    length = draw(st.integers(2, 40))
-    brk = draw(st.one_of(st.none(), st.integers(1, max(1, length - 1))))
+    start = pick.int(0, 50)
+    length = pick.int(2, 40)
+    brk = pick.int(1, max(1, length - 1)) if pick.bool() else None
     def hm(m: int) -> str:
         return f"{7 + (start + m) // 60:02d}:{(start + m) % 60:02d}"
     breaks = f", breaks: [{{start: \"{hm(brk)}\", end: \"{hm(min(brk + 1, length))}\"}}]" if brk else ""
     return f"""
 name: fuzz
-seed: {draw(st.integers(0, 2**31))}
-dispatch: {draw(st.sampled_from(DISPATCH_RULES))}
+seed: {pick.int(0, 2**31)}
+dispatch: {pick.choice(list(DISPATCH_RULES))}
 site:
   bounds: [0, 0, 20, 10]
   entrance: [0.2, 0.2]
@@ -122,6 +144,11 @@ work_areas:
 """
 
 
+@st.composite
+def scenarios(draw: st.DrawFn) -> str:
+    return scenario_text(_Pick(draw=draw))
+
+
 @settings(max_examples=100, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenarios())
 def test_engines_agree_on_random_scenarios(text: str) -> None:
@@ -131,8 +158,6 @@ def test_engines_agree_on_random_scenarios(text: str) -> None:
         try:
             sc = load_scenario_text(text, Path(d) / "fuzz.yaml")
         except Exception as e:  # noqa: BLE001 - a drawn scenario the validator refuses (e.g. an area in the box)
-            from workers.errors import SiteAbsError
-
             assert isinstance(e, SiteAbsError)
             return
         try:
@@ -143,7 +168,6 @@ def test_engines_agree_on_random_scenarios(text: str) -> None:
             assert str(got.value) == str(e)
             return
         nat = simulate(sc, SurrogateExecutor(), engine="native")
-        RAN.append(len(py.events))
         assert _rows(nat.events) == _rows(py.events)
         assert _rows(nat.intervals) == _rows(py.intervals)
         assert _rows(nat.postures) == _rows(py.postures)
@@ -177,8 +201,14 @@ def test_streaming_event_log_gets_the_same_events(tmp_path: Path) -> None:
     assert _rows(list(log)) == _rows(ref.events)
 
 
-def test_random_scenarios_mostly_ran() -> None:
-    """Runs after the random test (file order): most drawn scenarios loaded and ran to the end."""
-    if not RAN:
-        pytest.skip("run together with test_engines_agree_on_random_scenarios")
-    assert len(RAN) >= 20 and max(RAN) > 100
+def test_the_random_scenarios_mostly_load_and_run(tmp_path: Path) -> None:
+    """The generator behind the property test makes runnable scenarios (not only ones the validator
+    refuses) with real work in them: 40 seeded draws."""
+    events = []
+    for seed in range(40):
+        try:
+            sc = load_scenario_text(scenario_text(_Pick(rng=random.Random(seed))), tmp_path / f"s{seed}.yaml")
+            events.append(len(simulate(sc, SurrogateExecutor()).events))
+        except (SimulationError, SiteAbsError):
+            continue
+    assert len(events) >= 30 and max(events) > 100
