@@ -22,13 +22,12 @@ from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
+from workers.native import not_built
+
 try:
     from site_abs._nearest import NearestIndex
 except ImportError as err:  # pragma: no cover - only without a build
-    raise ImportError(
-        "site_abs._nearest (the nearest-area index, site_abs/_nearest.c) is not built; "
-        "install the project with `pip install -e .` (needs a C compiler and the Python headers)"
-    ) from err
+    raise not_built("site_abs._nearest", "site_abs/_nearest.c", "the nearest-area index") from err
 
 if TYPE_CHECKING:
     from site_abs.scenario import AreaSpec

@@ -23,6 +23,7 @@ from site_abs.errors import SimulationError
 from site_abs.events import NAN, Event, PathRecord, PostureExposure, RunResult, StateInterval
 from site_abs.executors.base import Executor, TaskTiming, TieOrder
 from site_abs.executors.surrogate import PhasePosture, SurrogateExecutor
+from workers.native import not_built
 
 if TYPE_CHECKING:
     from site_abs.scheduler import Scheduler
@@ -30,10 +31,7 @@ if TYPE_CHECKING:
 try:
     from site_abs import _des
 except ImportError as err:  # pragma: no cover - only without a build
-    raise ImportError(
-        "site_abs._des (the compiled event core, site_abs/_des.c) is not built; "
-        "install the project with `pip install -e .` (needs a C compiler and the Python headers)"
-    ) from err
+    raise not_built("site_abs._des", "site_abs/_des.c", "the compiled event core") from err
 
 #: Engines :func:`site_abs.scheduler.simulate` accepts.
 ENGINES = ("auto", "native", "python")

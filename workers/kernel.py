@@ -9,15 +9,13 @@ fall checks and observations after ``mj_step``).
 from __future__ import annotations
 
 from workers.body import NUM_JOINTS
+from workers.native import not_built
 
 try:
     from workers._kernel import NUM_JOINTS as _KERNEL_JOINTS
     from workers._kernel import OBS_DIM, TASK_DIM, World, features
 except ImportError as err:  # pragma: no cover - only without a build
-    raise ImportError(
-        "workers._kernel (the native world kernel, workers/_kernel.c) is not built; "
-        "install the project with `pip install -e .` (needs a C compiler and the Python headers)"
-    ) from err
+    raise not_built("workers._kernel", "workers/_kernel.c", "the native world kernel") from err
 
 if _KERNEL_JOINTS != NUM_JOINTS:  # pragma: no cover - a stale build
     raise ImportError(
