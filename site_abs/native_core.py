@@ -23,6 +23,7 @@ from site_abs.errors import SimulationError
 from site_abs.events import NAN, Event, PathRecord, PostureExposure, RunResult, StateInterval
 from site_abs.executors.base import Executor, TaskTiming, TieOrder
 from site_abs.executors.surrogate import PhasePosture, SurrogateExecutor
+from site_abs.run_result import calendar_ended
 from workers.native import not_built
 
 if TYPE_CHECKING:
@@ -62,10 +63,7 @@ def run(s: Scheduler) -> RunResult:
     finished, now, left, s.n_events = _des.run(_config(s, ex))
     s.now = now
     if not finished:
-        n = len(sc.areas)
-        raise SimulationError(
-            f"{left} of {n} areas unfinished when the calendar ended (calendar.max_days = {sc.calendar.max_days})",
-        )
+        raise calendar_ended(sc, left)
     return s._result()
 
 

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from site_abs.errors import SimulationError
 from site_abs.events import AreaInfo, Event, PathRecord, PostureExposure, RunResult, StateInterval
 
 if TYPE_CHECKING:
@@ -46,3 +47,9 @@ def build_result(sc: Scenario, seed: int, executor: str, executor_meta: dict[str
               "scenario_file": str(sc.path), "time_origin": "t=0 is the start of the first shift of day 0",
               "clock_origin_s": sc.calendar.origin_s},
     )
+
+
+def calendar_ended(sc: Scenario, left: int) -> SimulationError:
+    """The error of a run whose calendar ran out with ``left`` areas unfinished (both event cores)."""
+    return SimulationError(f"{left} of {len(sc.areas)} areas unfinished when the calendar ended "
+                           f"(calendar.max_days = {sc.calendar.max_days})")

@@ -33,7 +33,7 @@ from site_abs.events import (
     StateInterval,
 )
 from site_abs.executors.base import Executor, Report, TieOrder, WalkOrder
-from site_abs.run_result import build_result
+from site_abs.run_result import build_result, calendar_ended
 from site_abs.scenario import Scenario
 from site_abs.site import PathPlanner
 
@@ -323,10 +323,7 @@ class Scheduler:
                     self.now = adv.t_s
                     continue
             if not heap:
-                raise SimulationError(
-                    f"{n - self.done} of {n} areas unfinished when the calendar ended "
-                    f"(calendar.max_days = {sc.calendar.max_days})",
-                )
+                raise calendar_ended(sc, n - self.done)
             t, _, seq, code = heapq.heappop(heap)
             self.now = t
             if code == _CAL:
