@@ -37,12 +37,14 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from stable_baselines3 import PPO  # noqa: E402
+from stable_baselines3.common.callbacks import CallbackList  # noqa: E402
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize  # noqa: E402
 
 from workers.training import (  # noqa: E402
     DiscriminatorTrainer,
     DiscriminatorUpdateCallback,
     GAILRewardWrapper,
+    ThreadPhaseCallback,
     get_preset,
     load_skill_spec,
     make_vec_env,
@@ -51,12 +53,13 @@ from workers.training import (  # noqa: E402
 
 
 class Config(NamedTuple):
-    """One row: a VecEnv, its env threads, torch's intra-op threads and the env's step."""
+    """One row: a VecEnv, its env threads, torch's intra-op threads (rollouts, updates) and the env's step."""
 
-    vec: str  # "dummy" | "threaded"
+    vec: str  # "dummy" | "threaded" | "batched"
     threads: int  # threads stepping the envs (1 for dummy)
-    torch_threads: int
+    torch_threads: int  # during rollouts
     python_step: bool = False  # the skill env's Python reference step (the code before #17) instead of the native one
+    update_threads: int = 1  # torch threads of the PPO and discriminator updates
 
 
 class Row(NamedTuple):
@@ -101,23 +104,26 @@ def _python_step(fn: Callable[[], Any]) -> Callable[[], Any]:
 
 
 def build(adapter: Any, preset: Any, cfg: Config, gail: bool = True) -> tuple[PPO, VecEnv, Any]:
-    """PPO (+ GAIL) on the configured VecEnv, as the trainer builds it."""
+    """PPO (+ GAIL) on the configured VecEnv, as the trainer builds it (its thread-phase callback first)."""
     torch.set_num_threads(cfg.torch_threads)
     fns = adapter.env_fns(preset, 0)
     base = make_vec_env([_python_step(f) for f in fns] if cfg.python_step else fns, cfg.vec, cfg.threads)
-    callback = None
+    callbacks: list[Any] = [ThreadPhaseCallback(cfg.torch_threads, cfg.update_threads)]
     venv: VecEnv = base
     if gail:
         trainer = DiscriminatorTrainer(adapter.disc_rows(), preset.disc, np.random.default_rng(0))
         venv = GAILRewardWrapper(base, trainer, adapter.w_imitation, adapter.feature_slice, adapter.pairing)
-        callback = DiscriminatorUpdateCallback(venv)
+        callbacks.append(DiscriminatorUpdateCallback(venv))
     venv = VecNormalize(venv, norm_obs=True, norm_reward=False)
-    return _model(venv, preset), base, callback
+    return _model(venv, preset), base, CallbackList(callbacks)
 
 
 def raw_physics(envs: Sequence[Any], threads: int, steps: int, restore_every: int = 30) -> tuple[float, float]:
     """Control steps per second of wall and of CPU time of ``mj_step`` alone on ``envs`` (their current
-    states), on ``threads`` threads."""
+    states), on ``threads`` threads: the physical limit of these bodies on these cores. Each thread runs
+    its contiguous share of the envs, one ``mj_step(nstep=substeps * restore_every)`` call per env (GIL
+    released, no barrier, no Python per step), and all states are restored every ``restore_every``
+    control steps (untimed) so the bodies stay in training poses."""
     sims = [(e.unwrapped.model, e.unwrapped.data, int(e.unwrapped.cfg.substeps)) for e in envs]
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     saved = []
@@ -127,37 +133,38 @@ def raw_physics(envs: Sequence[Any], threads: int, steps: int, restore_every: in
         saved.append(s)
     chunks = split_envs(len(sims), threads)
 
-    def run(idx: range) -> None:
+    def run(idx: range, k: int) -> None:
         for i in idx:
             m, d, n = sims[i]
-            mujoco.mj_step(m, d, nstep=n)
+            mujoco.mj_step(m, d, nstep=n * k)
 
     pool = ThreadPoolExecutor(len(chunks) - 1) if len(chunks) > 1 else None
     elapsed, cpu, done = 0.0, 0.0, 0
     try:
         while done < steps:
+            k = min(restore_every, steps - done)
             for (m, d, _), s in zip(sims, saved, strict=True):
                 mujoco.mj_setState(m, d, s, spec)
             c0, t0 = time.process_time(), time.perf_counter()
-            for _ in range(min(restore_every, steps - done)):
-                futures = [pool.submit(run, c) for c in chunks[1:]] if pool is not None else []
-                run(chunks[0])
-                for f in futures:
-                    f.result()
+            futures = [pool.submit(run, c, k) for c in chunks[1:]] if pool is not None else []
+            run(chunks[0], k)
+            for f in futures:
+                f.result()
             elapsed, cpu = elapsed + time.perf_counter() - t0, cpu + time.process_time() - c0
-            done += min(restore_every, steps - done)
+            done += k
     finally:
         if pool is not None:
             pool.shutdown()
     return done * len(sims) / elapsed, done * len(sims) / cpu
 
 
-def measure(adapter: Any, preset: Any, cfg: Config, steps: int, raw_steps: int, gail: bool = True) -> Row:
+def measure(adapter: Any, preset: Any, cfg: Config, steps: int, raw_steps: int, raw_threads: int,
+            gail: bool = True) -> Row:
     model, base, callback = build(adapter, preset, cfg, gail)
     c0, t0 = time.process_time(), time.perf_counter()
     model.learn(total_timesteps=steps, callback=callback)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    raw, raw_cpu = raw_physics(base.envs, cfg.threads, raw_steps)  # type: ignore[attr-defined]
+    raw, raw_cpu = raw_physics(base.envs, raw_threads, raw_steps)  # type: ignore[attr-defined]
     base.close()
     return Row(model.num_timesteps / wall, cpu / wall, raw, model.num_timesteps / cpu, raw_cpu)
 
@@ -246,7 +253,7 @@ def profile(adapter: Any, preset: Any, steps: int, torch_threads: int, python_st
     base.step_wait = _Timed(base.step_wait, "VecEnv step_wait", t)
     venv.venv.step_wait = _Timed(venv.venv.step_wait, "GAIL step_wait", t)
     venv.step_wait = _Timed(venv.step_wait, "VecNormalize step_wait", t)
-    trainer = callback.wrapper.trainer
+    trainer = next(c for c in callback.callbacks if isinstance(c, DiscriminatorUpdateCallback)).wrapper.trainer
     trainer.reward_and_prob = _Timed(trainer.reward_and_prob, "D reward", t)
     trainer.update = _Timed(trainer.update, "D update", t)
     model.policy.forward = _Timed(model.policy.forward, "policy forward", t)
@@ -288,9 +295,15 @@ def main() -> None:
     ap.add_argument("--preset", default="fast8")
     ap.add_argument("--spec", default="workers/skill_specs/rebar_tie.yaml", help="skill spec (its env is stepped)")
     ap.add_argument("--n-envs", type=int, default=None, help="override the preset's env count")
-    ap.add_argument("--threads", type=int, nargs="+", default=[2], help="env threads of the threaded VecEnv rows")
+    ap.add_argument("--threads", type=int, nargs="+", default=[2], help="env threads of the threaded and batched rows")
+    ap.add_argument("--vec", nargs="+", default=["threaded", "batched"], choices=["threaded", "batched"],
+                    help="VecEnvs of the threaded rows (DummyVecEnv always runs first, as the baseline)")
+    ap.add_argument("--update-threads", type=int, nargs="+", default=[1],
+                    help="torch threads of the updates, per threaded/batched row")
     ap.add_argument("--torch-threads", type=int, nargs="+", default=[1], help="torch intra-op threads per row")
     ap.add_argument("--raw-steps", type=int, default=600, help="control steps of the raw-physics measurement")
+    ap.add_argument("--raw-threads", type=int, default=os.cpu_count() or 1,
+                    help="threads of the raw-physics limit (default: every core)")
     ap.add_argument("--repeat", type=int, default=1, help="rounds; the configurations take turns in each")
     ap.add_argument("--ppo", action="store_true", help="also PPO without the discriminator (threaded rows)")
     ap.add_argument("--python-step", action="store_true",
@@ -310,20 +323,22 @@ def main() -> None:
         return
     configs = [Config("dummy", 1, tt, True) for tt in args.torch_threads] if args.python_step else []
     configs += [Config("dummy", 1, tt) for tt in args.torch_threads]
-    configs += [Config("threaded", n, tt) for n in args.threads for tt in args.torch_threads]
+    configs += [Config(v, n, tt, False, ut) for v in args.vec for n in args.threads for tt in args.torch_threads
+                for ut in args.update_threads]
     rows: dict[tuple[Config, bool], list[Row]] = {}
     for _ in range(args.repeat):
         for cfg in configs:
-            for gail in (True, False) if args.ppo and cfg.vec == "threaded" else (True,):
-                rows.setdefault((cfg, gail), []).append(measure(adapter, preset, cfg, args.steps, args.raw_steps, gail))
+            for gail in (True, False) if args.ppo and cfg.vec != "dummy" else (True,):
+                rows.setdefault((cfg, gail), []).append(measure(adapter, preset, cfg, args.steps, args.raw_steps,
+                                                                     args.raw_threads, gail))
     base = rows[(configs[0], True)]
-    print("| VecEnv | env step | env threads | torch threads | run | samples/s | raw physics samples/s | run / raw "
+    print("| VecEnv | env step | env threads | torch threads (rollout / update) | run | samples/s | raw physics samples/s | run / raw "
           "| cpu/wall | samples per CPU s | raw per CPU s | run / raw (CPU) | / first row (wall, per-repeat median) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for (cfg, gail), rs in rows.items():
         med = Row(*(float(np.median([getattr(r, f) for r in rs])) for f in Row._fields))
         vs = float(np.median([r.samples_s / b.samples_s for r, b in zip(rs, base, strict=True)]))
-        print(f"| {cfg.vec} | {'Python' if cfg.python_step else 'native'} | {cfg.threads} | {cfg.torch_threads} "
+        print(f"| {cfg.vec} | {'Python' if cfg.python_step else 'native'} | {cfg.threads} | {cfg.torch_threads} / {cfg.update_threads} "
               f"| {'GAIL' if gail else 'PPO'} | {med.samples_s:.0f} | {med.raw_s:.0f} "
               f"| {100 * med.samples_s / med.raw_s:.1f} % | {med.cpu_wall:.2f} | {med.samples_cpu_s:.0f} "
               f"| {med.raw_cpu_s:.0f} | {100 * med.samples_cpu_s / med.raw_cpu_s:.1f} % | {vs:.2f}× |")

@@ -154,9 +154,7 @@ def test_trainer_learns_the_same_weights_with_either_vec_env(tmp_path: Path) -> 
     for vec, threads in (("dummy", 1), ("threaded", 2)):
         preset = dataclasses.replace(base, ppo=ppo, vec_env=vec, vec_threads=threads)
         out = tmp_path / vec
-        # The discriminator's initial weights come from torch's global generator, which the trainer does
-        # not seed (PPO seeds it later): start both runs from the same generator state.
-        torch.manual_seed(0)
+        torch.manual_seed(0)  # harmless: the trainer seeds torch's global generator itself
         train(TrainRequest(spec, preset, steps=384, seed=0, out=out, progress=False))
         weights[vec] = [(out / f).read_bytes() for f in ("policy.safetensors", "discriminator.safetensors",
                                                         "obs_norm.safetensors")]

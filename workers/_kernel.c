@@ -14,7 +14,11 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
+#include <pthread.h>
+#include <mujoco/mujoco.h>
 
 #define NJ 28                      /* hinge joints per worker */
 #define NQ (7 + NJ)                /* qpos entries per worker */
@@ -677,6 +681,29 @@ static double np_clip(double x, double lo, double hi) { /* numpy's clip: max the
     return x != x ? x : (x < hi ? x : hi);
 }
 
+/* ctrl[ctrl_idx] = SkillEnv.targets(act) at the current time (no Python objects). */
+static void skill_ctrl(SkillStep *w, const double act[NJ]) {
+    double *ctrl = SD(w, S_CTRL);
+    const long long *adr = SL(w, S_CTRL_IDX);
+    const double *lo = SD(w, S_LO), *hi = SD(w, S_HI), *scale = SD(w, S_SCALES);
+    if (w->absolute) { /* workers.body.action_to_target: mid + half * minimum(maximum(a, -1), 1) */
+        const double *mid = SD(w, S_MID), *half = SD(w, S_HALF);
+        for (int j = 0; j < NJ; j++) {
+            double x = act[j];
+            x = x > -1.0 ? x : (x != x ? x : -1.0);
+            x = x < 1.0 ? x : (x != x ? x : 1.0);
+            ctrl[adr[j]] = mid[j] + half[j] * x;
+        }
+        return;
+    }
+    /* Reference.index: int(min(max(round(t / dt), 0), T - 1)), round half to even */
+    double r = nearbyint(SD(w, S_STATE)[ST_T] / w->ref_dt);
+    Py_ssize_t i = r > 0.0 ? (r < (double)(w->ref_rows - 1) ? (Py_ssize_t)r : w->ref_rows - 1) : 0;
+    const double *ref = (const double *)w->ref.buf + NQ * i + 7;
+    for (int j = 0; j < NJ; j++) /* residual_to_target: clip(ref + scale * clip(a, -1, 1), lo, hi) */
+        ctrl[adr[j]] = np_clip(ref[j] + scale[j] * np_clip(act[j], -1.0, 1.0), lo[j], hi[j]);
+}
+
 /* ctrl(action (NJ,) float32|float64): ctrl[ctrl_idx] = SkillEnv.targets(action) at the current time. */
 static PyObject *SkillStep_ctrl(SkillStep *w, PyObject *action_obj) {
     if (!w->has_ref) { PyErr_SetString(PyExc_RuntimeError, "SkillStep.ctrl before set_episode"); return NULL; }
@@ -690,25 +717,7 @@ static PyObject *SkillStep_ctrl(SkillStep *w, PyObject *action_obj) {
     double act[NJ];
     for (int j = 0; j < NJ; j++) act[j] = a.itemsize == 4 ? (double)((const float *)a.buf)[j] : ((const double *)a.buf)[j];
     PyBuffer_Release(&a);
-    double *ctrl = SD(w, S_CTRL);
-    const long long *adr = SL(w, S_CTRL_IDX);
-    const double *lo = SD(w, S_LO), *hi = SD(w, S_HI), *scale = SD(w, S_SCALES);
-    if (w->absolute) { /* workers.body.action_to_target: mid + half * minimum(maximum(a, -1), 1) */
-        const double *mid = SD(w, S_MID), *half = SD(w, S_HALF);
-        for (int j = 0; j < NJ; j++) {
-            double x = act[j];
-            x = x > -1.0 ? x : (x != x ? x : -1.0);
-            x = x < 1.0 ? x : (x != x ? x : 1.0);
-            ctrl[adr[j]] = mid[j] + half[j] * x;
-        }
-        Py_RETURN_NONE;
-    }
-    /* Reference.index: int(min(max(round(t / dt), 0), T - 1)), round half to even */
-    double r = nearbyint(SD(w, S_STATE)[ST_T] / w->ref_dt);
-    Py_ssize_t i = r > 0.0 ? (r < (double)(w->ref_rows - 1) ? (Py_ssize_t)r : w->ref_rows - 1) : 0;
-    const double *ref = (const double *)w->ref.buf + NQ * i + 7;
-    for (int j = 0; j < NJ; j++) /* residual_to_target: clip(ref + scale * clip(a, -1, 1), lo, hi) */
-        ctrl[adr[j]] = np_clip(ref[j] + scale[j] * np_clip(act[j], -1.0, 1.0), lo[j], hi[j]);
+    skill_ctrl(w, act);
     Py_RETURN_NONE;
 }
 
@@ -806,6 +815,38 @@ static void skill_post(SkillStep *w, const int *geom, Py_ssize_t ncon, float *ou
     store_row(row, out, 1, 0);
 }
 
+/* The info dict of one step: reward terms, progress, in_area, fallen, t, hand_dist (+ is_success). */
+static PyObject *skill_info(SkillStep *w, const SkillOut *o) {
+    PyObject *terms = PyDict_New(), *info = PyDict_New(), *v;
+    if (!terms || !info) goto fail;
+#define SETK(d, k, expr) do { v = (expr); if (!v || PyDict_SetItem(d, k, v) < 0) { Py_XDECREF(v); goto fail; } Py_DECREF(v); } while (0)
+    SETK(terms, w->k_root, PyFloat_FromDouble(o->terms[0]));
+    SETK(terms, w->k_hands, PyFloat_FromDouble(o->terms[1]));
+    SETK(terms, w->k_prec, PyFloat_FromDouble(o->terms[2]));
+    SETK(terms, w->k_done, PyFloat_FromDouble(o->terms[3]));
+    if (PyDict_SetItem(info, w->k_terms, terms) < 0) goto fail;
+    Py_CLEAR(terms);
+    SETK(info, w->k_progress, PyFloat_FromDouble(o->progress));
+    SETK(info, w->k_in_area, PyBool_FromLong(o->in_area));
+    SETK(info, w->k_fallen, PyBool_FromLong(o->fallen));
+    SETK(info, w->k_t, PyFloat_FromDouble(o->t));
+    SETK(info, w->k_hand_dist, PyFloat_FromDouble(o->hand_dist));
+    if (o->success_known) SETK(info, w->k_success, PyBool_FromLong(o->success));
+#undef SETK
+    return info;
+fail:
+    Py_XDECREF(terms);
+    Py_XDECREF(info);
+    return NULL;
+}
+
+/* (reward, terminated, truncated, info) of one step. */
+static PyObject *skill_result(SkillStep *w, const SkillOut *o) {
+    PyObject *info = skill_info(w, o);
+    if (!info) return NULL;
+    return Py_BuildValue("(dNNN)", o->reward, PyBool_FromLong(o->fallen), PyBool_FromLong(o->truncated), info);
+}
+
 /* post(geom (ncon, 2) int32, out (OBS_DIM,) float32) -> (reward, terminated, truncated, info) */
 static PyObject *SkillStep_post(SkillStep *w, PyObject *args) {
     PyObject *geom_obj, *out_obj;
@@ -848,27 +889,7 @@ static PyObject *SkillStep_post(SkillStep *w, PyObject *args) {
     skill_post(w, g, ncon, out.buf, &o);
     if (g != small) PyMem_Free(g);
     PyBuffer_Release(&out);
-    PyObject *terms = PyDict_New(), *info = PyDict_New(), *v;
-    if (!terms || !info) goto fail;
-#define SETK(d, k, expr) do { v = (expr); if (!v || PyDict_SetItem(d, k, v) < 0) { Py_XDECREF(v); goto fail; } Py_DECREF(v); } while (0)
-    SETK(terms, w->k_root, PyFloat_FromDouble(o.terms[0]));
-    SETK(terms, w->k_hands, PyFloat_FromDouble(o.terms[1]));
-    SETK(terms, w->k_prec, PyFloat_FromDouble(o.terms[2]));
-    SETK(terms, w->k_done, PyFloat_FromDouble(o.terms[3]));
-    if (PyDict_SetItem(info, w->k_terms, terms) < 0) goto fail;
-    Py_CLEAR(terms);
-    SETK(info, w->k_progress, PyFloat_FromDouble(o.progress));
-    SETK(info, w->k_in_area, PyBool_FromLong(o.in_area));
-    SETK(info, w->k_fallen, PyBool_FromLong(o.fallen));
-    SETK(info, w->k_t, PyFloat_FromDouble(o.t));
-    SETK(info, w->k_hand_dist, PyFloat_FromDouble(o.hand_dist));
-    if (o.success_known) SETK(info, w->k_success, PyBool_FromLong(o.success));
-#undef SETK
-    return Py_BuildValue("(dNNN)", o.reward, PyBool_FromLong(o.fallen), PyBool_FromLong(o.truncated), info);
-fail:
-    Py_XDECREF(terms);
-    Py_XDECREF(info);
-    return NULL;
+    return skill_result(w, &o);
 }
 
 static PyMethodDef SkillStep_methods[] = {
@@ -889,9 +910,163 @@ static PyTypeObject SkillStepType = {
     .tp_new = PyType_GenericNew,
 };
 
+/* ------------------------------------------------------------- batched skill-env stepping
+ *
+ * step_batch steps N SkillSteps, each with its own mjModel/mjData, on n_threads threads with the GIL
+ * released: per env the PD targets (skill_ctrl), `substeps` calls of mj_step and the arithmetic after
+ * it (skill_post), exactly what SkillEnv.step does one env at a time, so the numbers are the same bits.
+ * Only the info dicts are built afterwards, with the GIL. mj_step is called through the address of the
+ * function in the libmujoco that the `mujoco` package loaded (workers/training/batched_vec.py), so this
+ * module needs MuJoCo's headers to build but links against nothing. */
+
+typedef void (*mj_step_fn)(const mjModel *, mjData *);
+
+typedef struct {
+    SkillStep *w;
+    const mjModel *m;
+    mjData *d;
+    const void *act; /* NJ float32 or float64 */
+    float *obs;      /* OBS_DIM */
+    SkillOut o;
+    int bad_geom;    /* a contact geom id outside [0, ngeom) */
+} BatchItem;
+
+typedef struct {
+    BatchItem *items;
+    Py_ssize_t lo, hi;
+    int substeps, act_f32;
+    mj_step_fn step;
+} BatchJob;
+
+static void *batch_run(void *arg) {
+    BatchJob *job = (BatchJob *)arg;
+    for (Py_ssize_t i = job->lo; i < job->hi; i++) {
+        BatchItem *it = &job->items[i];
+        double act[NJ];
+        for (int j = 0; j < NJ; j++)
+            act[j] = job->act_f32 ? (double)((const float *)it->act)[j] : ((const double *)it->act)[j];
+        skill_ctrl(it->w, act);
+        for (int k = 0; k < job->substeps; k++) job->step(it->m, it->d);
+        int ncon = it->d->ncon, small[2 * 64];
+        int *g = ncon <= 64 ? small : malloc(sizeof(int) * 2 * (size_t)ncon);
+        if (!g) { it->bad_geom = 2; continue; }
+        for (int c = 0; c < ncon; c++)
+            for (int k = 0; k < 2; k++) {
+                int id = it->d->contact[c].geom[k];
+                if (id < 0 || id >= it->w->ngeom) it->bad_geom = 1;
+                g[2 * c + k] = id;
+            }
+        if (!it->bad_geom) skill_post(it->w, g, ncon, it->obs, &it->o);
+        if (g != small) free(g);
+    }
+    return NULL;
+}
+
+#define MAX_BATCH_THREADS 64
+
+/* step_batch(steps, sims, mj_step, substeps, actions, obs, rewards, terminated, truncated, n_threads)
+ *   -> list of info dicts.  sims: (N, 2) int64 (mjModel*, mjData*) addresses; actions (N, NJ) float32 or
+ *   float64; obs (N, OBS_DIM) float32, rewards (N,) float64, terminated/truncated (N,) bool, written. */
+static PyObject *py_step_batch(PyObject *self, PyObject *args) {
+    PyObject *steps_obj, *sims_obj, *act_obj, *obs_obj, *rew_obj, *term_obj, *trunc_obj;
+    unsigned long long step_addr;
+    int substeps, n_threads;
+    if (!PyArg_ParseTuple(args, "OOKiOOOOOi", &steps_obj, &sims_obj, &step_addr, &substeps, &act_obj, &obs_obj,
+                          &rew_obj, &term_obj, &trunc_obj, &n_threads))
+        return NULL;
+    if (substeps < 1 || n_threads < 1 || !step_addr) {
+        PyErr_SetString(PyExc_ValueError, "step_batch: substeps and n_threads must be >= 1, mj_step non-null");
+        return NULL;
+    }
+    PyObject *seq = PySequence_Fast(steps_obj, "step_batch: steps must be a sequence of SkillStep");
+    if (!seq) return NULL;
+    Py_ssize_t n = PySequence_Fast_GET_SIZE(seq);
+    Py_buffer b[6];
+    int held = 0;
+    PyObject *result = NULL;
+    BatchItem *items = NULL;
+    const char kinds[6] = {'q', 'F', 'F', 'd', '?', '?'};
+    PyObject *objs[6] = {sims_obj, act_obj, obs_obj, rew_obj, term_obj, trunc_obj};
+    const char *names[6] = {"sims", "actions", "obs", "rewards", "terminated", "truncated"};
+    const Py_ssize_t lens[6] = {2 * n, NJ * n, OBS_DIM * n, n, n, n};
+    const int writable[6] = {0, 0, 1, 1, 1, 1};
+    for (; held < 6; held++)
+        if (get_buf(objs[held], &b[held], kinds[held], lens[held], writable[held], names[held]) < 0) goto done;
+    for (int k = 0; k < 6; k++)
+        if (buf_len(&b[k]) != lens[k]) {
+            PyErr_Format(PyExc_ValueError, "step_batch: %s has %zd items, expected %zd", names[k], buf_len(&b[k]), lens[k]);
+            goto done;
+        }
+    if (b[2].itemsize != 4) { PyErr_SetString(PyExc_TypeError, "step_batch: obs must be float32"); goto done; }
+    if (!(items = PyMem_Calloc(n ? n : 1, sizeof(BatchItem)))) { PyErr_NoMemory(); goto done; }
+    const long long *sims = (const long long *)b[0].buf;
+    int act_f32 = b[1].itemsize == 4;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *o = PySequence_Fast_GET_ITEM(seq, i);
+        if (!PyObject_TypeCheck(o, &SkillStepType)) {
+            PyErr_Format(PyExc_TypeError, "step_batch: steps[%zd] is not a SkillStep", i);
+            goto done;
+        }
+        SkillStep *w = (SkillStep *)o;
+        const mjModel *m = (const mjModel *)(uintptr_t)sims[2 * i];
+        mjData *d = (mjData *)(uintptr_t)sims[2 * i + 1];
+        if (!w->has_ref) { PyErr_Format(PyExc_RuntimeError, "step_batch: steps[%zd] before set_episode", i); goto done; }
+        /* The SkillStep's arrays are views of this MjData, and the model's sizes match them. */
+        if (!m || !d || (double *)w->b[S_QPOS].buf != d->qpos || (double *)w->b[S_CTRL].buf != d->ctrl ||
+            buf_len(&w->b[S_QPOS]) != m->nq || buf_len(&w->b[S_QVEL]) != m->nv || w->ngeom != m->ngeom) {
+            PyErr_Format(PyExc_ValueError, "step_batch: sims[%zd] is not the (model, data) of steps[%zd]", i, i);
+            goto done;
+        }
+        items[i].w = w, items[i].m = m, items[i].d = d;
+        items[i].act = (const char *)b[1].buf + (size_t)i * NJ * b[1].itemsize;
+        items[i].obs = (float *)b[2].buf + (size_t)i * OBS_DIM;
+    }
+    int nt = n_threads < n ? n_threads : (int)n;
+    if (nt > MAX_BATCH_THREADS) nt = MAX_BATCH_THREADS;
+    if (nt < 1) nt = 1;
+    BatchJob jobs[MAX_BATCH_THREADS];
+    pthread_t tids[MAX_BATCH_THREADS];
+    int started[MAX_BATCH_THREADS] = {0};
+    for (int t = 0; t < nt; t++) { /* contiguous, near-equal shares, as workers.training.split_envs */
+        jobs[t].items = items, jobs[t].substeps = substeps, jobs[t].act_f32 = act_f32;
+        jobs[t].step = (mj_step_fn)(uintptr_t)step_addr;
+        jobs[t].lo = (Py_ssize_t)llround((double)t * (double)n / nt);
+        jobs[t].hi = (Py_ssize_t)llround((double)(t + 1) * (double)n / nt);
+    }
+    Py_BEGIN_ALLOW_THREADS
+    for (int t = 1; t < nt; t++) started[t] = pthread_create(&tids[t], NULL, batch_run, &jobs[t]) == 0;
+    for (int t = 1; t < nt; t++) if (!started[t]) batch_run(&jobs[t]); /* no thread: run it here */
+    batch_run(&jobs[0]);
+    for (int t = 1; t < nt; t++) if (started[t]) pthread_join(tids[t], NULL);
+    Py_END_ALLOW_THREADS
+    double *rew = (double *)b[3].buf;
+    unsigned char *term = (unsigned char *)b[4].buf, *trunc = (unsigned char *)b[5].buf;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        if (items[i].bad_geom) {
+            if (items[i].bad_geom == 2) PyErr_NoMemory();
+            else PyErr_Format(PyExc_IndexError, "step_batch: env %zd has a contact geom id out of range", i);
+            goto done;
+        }
+        rew[i] = items[i].o.reward, term[i] = (unsigned char)items[i].o.fallen, trunc[i] = (unsigned char)items[i].o.truncated;
+    }
+    if (!(result = PyList_New(n))) goto done;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *info = skill_info(items[i].w, &items[i].o);
+        if (!info) { Py_CLEAR(result); goto done; }
+        PyList_SET_ITEM(result, i, info);
+    }
+done:
+    for (int k = 0; k < held; k++) PyBuffer_Release(&b[k]);
+    PyMem_Free(items);
+    Py_DECREF(seq);
+    return result;
+}
+
 static PyMethodDef module_methods[] = {
     {"features", py_features, METH_VARARGS,
      "features(xpos, xmat, qpos, qvel, site_xpos, roots, qpos_idx, qvel_idx, ee_idx, targets|None, out)."},
+    {"step_batch", py_step_batch, METH_VARARGS,
+     "step_batch(steps, sims, mj_step, substeps, actions, obs, rewards, terminated, truncated, n_threads) -> infos."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "workers._kernel", "Native world step kernel.", -1, module_methods};
@@ -905,7 +1080,8 @@ PyMODINIT_FUNC PyInit__kernel(void) {
     if (PyModule_AddObject(mod, "World", (PyObject *)&WorldType) < 0 ||
         PyModule_AddObject(mod, "SkillStep", (PyObject *)&SkillStepType) < 0 ||
         PyModule_AddIntConstant(mod, "NUM_JOINTS", NJ) < 0 || PyModule_AddIntConstant(mod, "OBS_DIM", OBS_DIM) < 0 ||
-        PyModule_AddIntConstant(mod, "TASK_DIM", TASK_DIM) < 0) {
+        PyModule_AddIntConstant(mod, "TASK_DIM", TASK_DIM) < 0 ||
+        PyModule_AddIntConstant(mod, "MJ_HEADER_VERSION", mjVERSION_HEADER) < 0) {
         Py_DECREF(mod);
         return NULL;
     }

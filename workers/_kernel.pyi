@@ -7,6 +7,7 @@ import numpy as np
 NUM_JOINTS: int
 OBS_DIM: int
 TASK_DIM: int
+MJ_HEADER_VERSION: int
 
 def features(
     xpos: np.ndarray,
@@ -36,3 +37,16 @@ class SkillStep:
     def set_episode(self, ref_qpos: np.ndarray, episode: np.ndarray) -> None: ...
     def ctrl(self, action: np.ndarray) -> None: ...
     def post(self, geom: np.ndarray, out: np.ndarray) -> tuple[float, bool, bool, dict[str, Any]]: ...
+
+def step_batch(
+    steps: list[SkillStep],
+    sims: np.ndarray,
+    mj_step: int,
+    substeps: int,
+    actions: np.ndarray,
+    obs: np.ndarray,
+    rewards: np.ndarray,
+    terminated: np.ndarray,
+    truncated: np.ndarray,
+    n_threads: int,
+) -> list[dict[str, Any]]: ...

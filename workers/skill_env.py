@@ -17,7 +17,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import gymnasium as gym
 import mujoco
@@ -80,6 +80,15 @@ class SkillEnvConfig:
         out = np.array([scale(n) for n in JOINT_NAMES])
         out.flags.writeable = False
         return out
+
+
+class BatchHandle(NamedTuple):
+    """One env as ``workers._kernel.step_batch`` steps it: its kernel and the MuJoCo structs it views."""
+
+    native: kernel.SkillStep
+    model_address: int  # mjModel*
+    data_address: int  # mjData* (the kernel checks that its arrays view this data)
+    substeps: int  # mj_step calls per control step
 
 
 class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -168,6 +177,11 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
             "upright_height": self.cfg.upright_height, "unstable_qvel": _UNSTABLE_QVEL,
         }  # fmt: skip
         return kernel.SkillStep(arrays, params)
+
+    @property
+    def batch_step(self) -> BatchHandle:
+        """What :class:`workers.training.batched_vec.BatchedVecEnv` needs to step this env natively."""
+        return BatchHandle(self._native, self.model._address, self.data._address, int(self.cfg.substeps))
 
     # --- episode ---------------------------------------------------------------------------------
     def _get_reference(self, height: float) -> Reference:

@@ -1,5 +1,6 @@
 """``site-abs train SKILL_SPEC --preset NAME --steps N --seed S --out models/NAME [--resume] [--init-from MODEL]
-[--checkpoint-every N] [--vec-env dummy|threaded] [--vec-threads N]``."""
+[--checkpoint-every N] [--vec-env dummy|threaded|batched] [--vec-threads N]
+[--update-threads N]``."""
 
 from __future__ import annotations
 
@@ -24,11 +25,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--checkpoint-every", type=int, default=None, metavar="N",
                    help="samples between checkpoints in --out/ckpt (default: the preset's); a killed run resumed "
                         "with --resume loses at most this many samples (checkpoints are taken at rollout ends)")
-    p.add_argument("--vec-env", choices=["dummy", "threaded"], default=None,
-                   help="VecEnv that steps the envs (default: the preset's): threaded = one process, envs stepped on "
-                        "--vec-threads threads; dummy = SB3 DummyVecEnv. Both give the same rollouts")
+    p.add_argument("--vec-env", choices=["dummy", "threaded", "batched"], default=None,
+                   help="how the envs are stepped (default: the preset's): batched = all envs in one native call on "
+                        "--vec-threads threads (tying skills); threaded = each env's step on a thread pool; dummy = "
+                        "SB3 DummyVecEnv. All give the same rollouts bit for bit")
     p.add_argument("--vec-threads", type=int, default=None, metavar="N",
-                   help="threads of the threaded VecEnv, the calling one included (default: the preset's)")
+                   help="threads that step the envs (batched, threaded), the calling one included (default: the preset's)")
+    p.add_argument("--update-threads", type=int, default=None, metavar="N",
+                   help="torch threads of the PPO and discriminator updates (default: the preset's; same results)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -49,6 +53,8 @@ def run(args: argparse.Namespace) -> int:
         preset = dataclasses.replace(preset, vec_env=args.vec_env)
     if args.vec_threads is not None:
         preset = dataclasses.replace(preset, vec_threads=args.vec_threads)  # the preset checks the value
+    if args.update_threads is not None:
+        preset = dataclasses.replace(preset, update_threads=args.update_threads)
     command = "site-abs " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv else ""
     out = train(TrainRequest(spec, preset, args.steps, args.seed, args.out, args.resume,
                              not args.no_progress, command, args.init_from))

@@ -176,6 +176,12 @@ def _validated_lines(m: dict[str, Any]) -> list[str]:
     return out
 
 
+def _mean_of(rows: list[dict[str, Any]], key: str) -> float | None:
+    """Mean of ``key`` over the rows that have a number for it (older metrics lack the newer keys)."""
+    vals = [r[key] for r in rows if isinstance(r.get(key), int | float)]
+    return sum(vals) / len(vals) if vals else None
+
+
 def render_card(model: Path, skill: Skill, m: dict[str, Any], dest: Path | None = None) -> str:
     """The card of ``model``, written into ``dest`` (default: the model folder) beside its metrics.json."""
     dest = model if dest is None else dest
@@ -201,13 +207,19 @@ def render_card(model: Path, skill: Skill, m: dict[str, Any], dest: Path | None 
     lines += _validated_lines(m)
     if m["methods"]:
         lines += ["", "## Method comparison (same episodes)", "",
-                  "| method | samples | mean success | mean falls |", "|---|---|---|---|"]
+                  "Per-height medians averaged over the grid: completion = time to finish the area from the start; "
+                  "tie hand dist = the farther hand's distance to the tie point while tying; effort = RMS joint "
+                  "torque; jerk = RMS joint jerk.", "",
+                  "| method | samples | mean success | min success | mean falls | completion [s] | tie hand dist [m] "
+                  "| effort [N·m] | jerk [rad/s³] |", "|---|---|---|---|---|---|---|---|---|"]
         for name, block in [("shipped", {"heights": m["heights"], "training": m["training"]}), *m["methods"].items()]:
-            hs = block["heights"].values()
+            hs = list(block["heights"].values())
             succ = sum(r["success_rate"] for r in hs) / len(hs)
-            fall = sum(r["fall_rate"] for r in block["heights"].values()) / len(hs)
+            fall = sum(r["fall_rate"] for r in hs) / len(hs)
+            cols = [_mean_of(hs, k) for k in ("median_duration_s", "tie_hand_dist_m", "effort_nm", "jerk")]
             lines.append(f"| {name} ({block['training'].get('method')}) | {block['training'].get('samples')} | "
-                         f"{succ:.2f} | {fall:.2f} |")
+                         f"{succ:.2f} | {min(r['success_rate'] for r in hs):.2f} | {fall:.2f} | {_fmt(cols[0])} | "
+                         f"{_fmt(cols[1], 3)} | {_fmt(cols[2], 1)} | {_fmt(cols[3], 0)} |")
         lines += ["", "Mann-Whitney U (two-sided; unfinished episodes ranked as slowest):", "",
                   "| a | b | metric | U | p | median a | median b |", "|---|---|---|---|---|---|---|"]
         for r in m["comparison"]:

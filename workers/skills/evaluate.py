@@ -25,6 +25,9 @@ class EpisodeResult:
     completion_s: float  # time until the area was finished [s] (NaN if never)
     min_hand_dist_m: float  # min over time of the farther hand's distance to the tie point [m]
     steps: int  # policy steps
+    tie_hand_dist_m: float = float("nan")  # median farther-hand distance while tying (0 < progress < 1) [m]
+    effort_nm: float = float("nan")  # RMS over steps and actuators of the joint torque [N·m]
+    jerk: float = float("nan")  # RMS over steps and joints of the joint jerk (3rd difference / dt³) [rad/s³]
 
 
 def run_episode(env: SkillEnv, policy: Policy, height: float, seed: int) -> EpisodeResult:
@@ -35,15 +38,37 @@ def run_episode(env: SkillEnv, policy: Policy, height: float, seed: int) -> Epis
     min_dist = float("inf")
     steps = 0
     info: dict = {}
+    data, dt = env.data, env.cfg.control_dt
+    tie_dist: list[float] = []
+    torque_sq, torque_n = 0.0, 0
+    joints = [data.qpos[7:].copy()]
+    jerk_sq, jerk_n = 0.0, 0
     while not done:
         obs, _, term, trunc, info = env.step(policy(obs[None])[0])
         steps += 1
         min_dist = min(min_dist, info["hand_dist"])
+        if 0.0 < info["progress"] < 1.0:
+            tie_dist.append(info["hand_dist"])
         if np.isnan(completion) and info["progress"] >= 1.0:
             completion = info["t"] - env.t_start
         done = term or trunc
+        if not np.all(np.isfinite(data.qpos)):  # an unstable step: no effort or jerk from its numbers
+            continue
+        force = data.actuator_force
+        torque_sq += float(force @ force)
+        torque_n += force.shape[0]
+        joints.append(data.qpos[7:].copy())
+        if len(joints) >= 4:
+            q0, q1, q2, q3 = joints[-4:]
+            j = (q3 - 3.0 * q2 + 3.0 * q1 - q0) / dt**3
+            jerk_sq += float(j @ j)
+            jerk_n += j.shape[0]
+            del joints[0]
     return EpisodeResult(height, seed, bool(info.get("is_success", False)), bool(info["fallen"]),
-                         bool(info["progress"] >= 1.0), completion, min_dist, steps)
+                         bool(info["progress"] >= 1.0), completion, min_dist, steps,
+                         float(np.median(tie_dist)) if tie_dist else float("nan"),
+                         float(np.sqrt(torque_sq / torque_n)) if torque_n else float("nan"),
+                         float(np.sqrt(jerk_sq / jerk_n)) if jerk_n else float("nan"))
 
 
 def zero_policy(obs: np.ndarray) -> np.ndarray:
@@ -84,9 +109,19 @@ def summarise(results: Sequence[EpisodeResult], env: SkillEnv, decimals: int = 2
             "median_duration_s": float(np.median(times)) if times else None,  # type: ignore[dict-item]
             "demo_duration_s": reference_completion_s(env, h),
             "min_hand_dist_m": float(np.median([r.min_hand_dist_m for r in rs])),
+            "tie_hand_dist_m": _nanmedian([r.tie_hand_dist_m for r in rs]),
+            "effort_nm": _nanmedian([r.effort_nm for r in rs]),
+            "jerk": _nanmedian([r.jerk for r in rs]),
             "episodes": len(rs),
         }
     return by_h
+
+
+def _nanmedian(values: Sequence[float]) -> float | None:
+    """Median of the finite values; None if there are none (JSON has no NaN)."""
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    return float(np.median(x)) if x.size else None
 
 
 def compare_methods(results: dict[str, Sequence[EpisodeResult]]) -> list[dict[str, float | str]]:

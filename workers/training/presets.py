@@ -40,19 +40,24 @@ class Preset:
     bc: BCConfig = field(default_factory=BCConfig)
     rsi_prob: float = 0.5  # reference-state initialisation probability
     checkpoint_every: int = 50_000  # samples between checkpoints
-    torch_threads: int = 1  # torch intra-op threads (one per process on 2 cores)
-    # "dummy" (SB3 DummyVecEnv) or "threaded" (workers.training.threaded_vec): the same rollouts. Dummy stays
-    # the default: on the shared 2-core machine (load 5-7, one training run beside) the threaded VecEnv was
-    # 0.88-1.05x of it (benchmarks/bench_train.py, README section (g)); measure where a second core is free.
+    torch_threads: int = 1  # torch intra-op threads while rollouts are collected (batch = n_envs rows)
+    # torch intra-op threads for the PPO and discriminator updates (minibatches of batch_size rows), when the
+    # envs are idle: the same bits as one thread (tests/test_batched_vec.py), faster where a core is free.
+    update_threads: int = 1
+    # "dummy" (SB3 DummyVecEnv), "threaded" (workers.training.threaded_vec) or "batched"
+    # (workers.training.batched_vec: all envs in one native call, GIL released; SkillEnv only): the same
+    # rollouts bit for bit. Measured in benchmarks/bench_train.py (README section (g)).
     vec_env: str = "dummy"
-    vec_threads: int = 2  # threads that step the envs with vec_env "threaded" (the calling thread counts)
+    vec_threads: int = 2  # threads that step the envs with vec_env "threaded"/"batched" (the calling thread counts)
     obs_norm_update: bool = True  # keep updating the observation normaliser from rollouts (False: frozen at the demos')
 
     def __post_init__(self) -> None:
-        if self.vec_env not in ("dummy", "threaded"):
-            raise ConfigError(f"preset {self.name!r}: vec_env {self.vec_env!r} is not one of 'dummy', 'threaded'")
-        if self.vec_threads < 1:
-            raise ConfigError(f"preset {self.name!r}: vec_threads must be >= 1, got {self.vec_threads}")
+        if self.vec_env not in ("dummy", "threaded", "batched"):
+            raise ConfigError(f"preset {self.name!r}: vec_env {self.vec_env!r} is not one of 'dummy', 'threaded', "
+                              "'batched'")
+        for name in ("vec_threads", "torch_threads", "update_threads"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"preset {self.name!r}: {name} must be >= 1, got {getattr(self, name)}")
 
 
 # Table 2 of the rebar-tying paper: PPO 3 epochs, β 2e-4, ε 0.1, γ 0.995, lr 5e-5, batch 2048,
@@ -69,6 +74,9 @@ PAPER = Preset(
         hidden=(1024, 512), lr=1e-3, optimizer="sgd", momentum=0.9, epochs=3, batch_size=2048,
         reward_form="prob",
     ),
+    vec_env="batched",
+    vec_threads=2,
+    update_threads=2,
 )
 
 # Tuned for two CPU cores (see models/rebar_tie/card.md for the measured learning curves).
@@ -85,6 +93,12 @@ FAST = Preset(
     ),
     bc=BCConfig(epochs=20, batch_size=512, lr=1e-3, log_std=-2.0),
     checkpoint_every=40_960,
+    # All envs in one native call on both cores, two torch threads in the updates: the same weights as
+    # DummyVecEnv with one thread (tests/test_batched_vec.py), 1.4-1.55x its samples/s with 8-32 envs on the
+    # idle 2-core machine (benchmarks/bench_train.py, README section (g)).
+    vec_env="batched",
+    vec_threads=2,
+    update_threads=2,
 )
 
 # The robot arm (workers/arm/training.py; measured in models/arm_pick_place/card.md). SB3-style PPO
@@ -126,7 +140,8 @@ FAST8 = replace(FAST, name="fast8", ppo=replace(FAST.ppo, n_envs=8, n_steps=512)
 # update (the policy thrashed, episodes did not lengthen in 200k samples); lr 1e-4 with 5 epochs of 512
 # and target_kl 0.03 keeps KL ~0.027, clip fraction ~0.21. Wider exploration (log-std -1.2) for balance.
 WALK = replace(FAST8, name="walk", ppo=replace(FAST8.ppo, n_epochs=5, batch_size=512, learning_rate=1e-4,
-                                                 log_std_init=-1.2, target_kl=0.03), checkpoint_every=200_000)
+                                                 log_std_init=-1.2, target_kl=0.03), checkpoint_every=200_000,
+               vec_env="dummy")  # the walk env has no native batch step
 
 PRESETS: dict[str, Preset] = {p.name: p for p in (PAPER, FAST, FAST4, FAST8, ARM, WALK)}
 

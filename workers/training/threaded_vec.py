@@ -28,15 +28,20 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
 from workers.errors import ConfigError
 
-VEC_ENVS = ("dummy", "threaded")  # the VecEnvs a preset can name
+VEC_ENVS = ("dummy", "threaded", "batched")  # the VecEnvs a preset can name
 
 
 def make_vec_env(env_fns: list[Callable[[], gym.Env]], kind: str, n_threads: int = 2) -> VecEnv:
-    """``DummyVecEnv`` (``kind="dummy"``) or :class:`ThreadedVecEnv` on ``n_threads`` threads."""
+    """``DummyVecEnv`` (``kind="dummy"``), :class:`ThreadedVecEnv` or
+    :class:`~workers.training.batched_vec.BatchedVecEnv` on ``n_threads`` threads."""
     if kind == "dummy":
         return DummyVecEnv(env_fns)
     if kind == "threaded":
         return ThreadedVecEnv(env_fns, n_threads)
+    if kind == "batched":
+        from workers.training.batched_vec import BatchedVecEnv
+
+        return BatchedVecEnv(env_fns, n_threads)
     raise ConfigError(f"unknown VecEnv {kind!r}; valid: {list(VEC_ENVS)}")
 
 

@@ -38,6 +38,9 @@ def _obs_rms(venv: VecNormalize) -> RunningMeanStd:
 
 def _build(req: TrainRequest) -> TrainSession:
     torch.set_num_threads(req.preset.torch_threads)
+    # The discriminator's initial weights come from torch's global generator, which PPO seeds only later:
+    # seed it here, so one command and seed give one set of weights on one machine.
+    torch.manual_seed(req.seed)
     rng = np.random.default_rng(req.seed)
     preset = req.preset
     adapter = req.spec.make_adapter()
@@ -107,6 +110,25 @@ def _load_checkpoint(sess: TrainSession, path: Path) -> None:
     sess.model.num_timesteps = int(state["num_timesteps"])
     sess.elapsed_s = float(state["elapsed_s"])
     sess.history = list(state["history"])
+
+
+class ThreadPhaseCallback(BaseCallback):
+    """torch's intra-op threads per phase: ``rollout`` threads while envs are stepped (batches of n_envs
+    rows, where the envs' own threads want the cores), ``update`` threads for the discriminator and PPO
+    updates that follow each rollout. Listed first, so it switches before the discriminator's update."""
+
+    def __init__(self, rollout: int, update: int) -> None:
+        super().__init__()
+        self.rollout, self.update = rollout, update
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_start(self) -> None:
+        torch.set_num_threads(self.rollout)
+
+    def _on_rollout_end(self) -> None:
+        torch.set_num_threads(self.update)
 
 
 class _RunCallback(BaseCallback):
@@ -198,7 +220,8 @@ def train(req: TrainRequest) -> Path:
         stats = EpisodeStatsCallback()
         disc_cb = DiscriminatorUpdateCallback(sess.wrapper) if sess.wrapper is not None else None
         run_cb = _RunCallback(sess, stats, disc_cb, ck, req.preset.checkpoint_every, req.steps, req.progress)
-        cbs: list[BaseCallback] = [c for c in (disc_cb, stats, run_cb) if c is not None]
+        phases = ThreadPhaseCallback(req.preset.torch_threads, req.preset.update_threads)
+        cbs: list[BaseCallback] = [c for c in (phases, disc_cb, stats, run_cb) if c is not None]
         remaining = req.steps - sess.model.num_timesteps
         try:
             if remaining > 0:
@@ -206,6 +229,7 @@ def train(req: TrainRequest) -> Path:
                                  reset_num_timesteps=latest is None, tb_log_name="ppo")
         finally:
             run_cb.close()
+            torch.set_num_threads(req.preset.torch_threads)
         _save_checkpoint(sess, ck)
     save_model_folder(req, sess)
     return req.out
