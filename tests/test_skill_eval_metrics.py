@@ -1,0 +1,44 @@
+"""The tying evaluation's effort, jerk and tying-phase hand distance: measured from the rollout, finite,
+and telling motions apart (a jittering policy costs more torque and jerk than the reference alone); the
+card's method table shows them, and metrics without them (older evaluations) render as dashes."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from workers.skills import Skill
+from workers.skills.card import _mean_of
+from workers.skills.evaluate import run_episode, summarise
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_effort_jerk_and_tie_distance_are_measured() -> None:
+    skill = Skill.load(ROOT / "models" / "rebar_tie")
+    env = skill.make_env()
+    calm = run_episode(env, skill.act, 0.8, seed=3)
+    rng = np.random.default_rng(0)
+
+    def jitter(obs: np.ndarray) -> np.ndarray:  # full-scale residual noise every step
+        return rng.uniform(-1.0, 1.0, size=(obs.shape[0], 28)).astype(np.float32)
+
+    shaky = run_episode(env, jitter, 0.8, seed=3)
+    for r in (calm, shaky):
+        assert math.isfinite(r.effort_nm) and r.effort_nm > 0.0
+        assert math.isfinite(r.jerk) and r.jerk > 0.0
+    assert calm.finished and 0.0 <= calm.tie_hand_dist_m <= 0.35  # both hands near the tie point while tying
+    assert calm.min_hand_dist_m <= calm.tie_hand_dist_m
+    assert shaky.jerk > 3.0 * calm.jerk
+    assert shaky.effort_nm > calm.effort_nm
+    row = summarise([calm], env)["0.80"]
+    assert row["effort_nm"] == calm.effort_nm and row["jerk"] == calm.jerk
+    assert row["tie_hand_dist_m"] == calm.tie_hand_dist_m
+
+
+def test_card_means_skip_missing_values() -> None:
+    rows = [{"jerk": 10.0}, {"jerk": None}, {}, {"jerk": 20.0}]
+    assert _mean_of(rows, "jerk") == 15.0
+    assert _mean_of([{}, {"jerk": None}], "jerk") is None
