@@ -42,3 +42,18 @@ def test_card_means_skip_missing_values() -> None:
     rows = [{"jerk": 10.0}, {"jerk": None}, {}, {"jerk": 20.0}]
     assert _mean_of(rows, "jerk") == 15.0
     assert _mean_of([{}, {"jerk": None}], "jerk") is None
+
+
+def test_style_scores_the_reference_alone_beside_the_model(tmp_path: Path) -> None:
+    import json
+
+    from site_abs.cli import main
+
+    out = tmp_path / "style.json"
+    rc = main(["style", str(ROOT / "models" / "rebar_tie"), "--sources", str(ROOT / "models" / "rebar_tie_mocap" / "demos"),
+               "--heights", "0.8", "--episodes", "1", "--reference", "--json", str(out)])
+    assert rc == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["model"].endswith("(reference only)") for r in rows] == [False, True]
+    assert all(r["score"] > 0.0 and r["policy_rows"] > 0 for r in rows)
+    assert rows[0]["score"] != rows[1]["score"]  # two different motions, scored on the same episodes

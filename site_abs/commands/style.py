@@ -22,6 +22,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--synthetic-per-height", type=int, default=3, help="demonstrator clips per height")
     p.add_argument("--synthetic-seed", type=int, default=1,
                    help="demonstrator seed (1: not the seed-0 clips the skills trained on)")
+    p.add_argument("--reference", action="store_true",
+                   help="also score the first model's kinematic reference alone (residual 0), on the same episodes")
     p.add_argument("--json", type=Path, default=None, help="also write the table as JSON here")
     p.add_argument("--card", type=Path, default=None, metavar="MODEL",
                    help=f"write the table into MODEL/card.md as a '{SECTION}' section (replacing an old one)")
@@ -62,20 +64,24 @@ def run(args: argparse.Namespace) -> int:
     import shlex
 
     from workers.errors import ConfigError
-    from workers.skills import Skill, folder_source, rollout_transitions, style_score, synthetic_source
+    from workers.skills import Skill, folder_source, rollout_transitions, style_score, synthetic_source, zero_policy
 
     if args.episodes <= 0 or args.synthetic_per_height <= 0:
         raise ConfigError("--episodes and --synthetic-per-height must be positive")
     sources = [synthetic_source(args.heights, args.synthetic_per_height, args.synthetic_seed) if s == "synthetic"
                else folder_source(Path(s)) for s in args.sources]
     rows: list[dict[str, Any]] = []
-    for model in args.models:
+    runs = [(str(m), m, False) for m in args.models]
+    if args.reference:
+        runs.insert(1, (f"{args.models[0]} (reference only)", args.models[0], True))
+    for name, model, reference in runs:
         skill = Skill.load(model)
-        policy_rows = rollout_transitions(skill.make_env, skill.act, args.heights, args.episodes, args.seed)
+        policy_rows = rollout_transitions(skill.make_env, zero_policy if reference else skill.act, args.heights,
+                                          args.episodes, args.seed)
         for src in sources:
             s = style_score(policy_rows, src)
-            rows.append({"model": str(model), "source": src.name, **s._asdict()})
-            print(f"{model} vs {src.name}: score {s.score:.3f}, coverage {s.coverage:.3f}", file=sys.stderr)
+            rows.append({"model": name, "source": src.name, **s._asdict()})
+            print(f"{name} vs {src.name}: score {s.score:.3f}, coverage {s.coverage:.3f}", file=sys.stderr)
     command = "site-abs style " + " ".join(shlex.quote(a) for a in sys.argv[2:])
     section = _markdown(rows, args, command)
     print(section)
