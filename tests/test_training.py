@@ -90,3 +90,34 @@ def test_bc_gail_trains_checkpoints_and_loads(tiny_spec: Path, tmp_path: Path) -
     (out / "policy.safetensors").write_bytes(bytes(data))
     with pytest.raises(ModelFileError, match="checksum mismatch"):
         Skill.load(out)
+
+
+def test_spec_demonstrator_timing_reaches_the_reference_and_demos(tmp_path: Path) -> None:
+    from workers.training.demos import build_demonstrations, build_reference_clips
+
+    spec_text = textwrap.dedent("""
+        name: timed_tie
+        task: tie_area
+        height_range: [0.5, 0.8]
+        area_half_size: [0.12, 0.12, 0.10]
+        work_s: 3.0
+        start_phase: lower
+        demonstrations:
+          synthetic: {heights: [0.5], per_height: 1, seed: 0}
+        reference: {heights: [0.8]}
+        demonstrator: {lower_s: 0.5, rise_s: 0.6}
+        """)
+    (tmp_path / "timed.yaml").write_text(spec_text)
+    spec = load_skill_spec(tmp_path / "timed.yaml")
+    assert spec.demo_config().lower_s == 0.5 and spec.demo_config().rise_s == 0.6
+    for clip in [*build_reference_clips(spec), *build_demonstrations(spec, np.random.default_rng(0))]:
+        lo, ri = clip.meta.phases["lower"], clip.meta.phases["rise"]
+        fps = clip.meta.fps
+        assert abs((lo[1] - lo[0]) / fps - 0.5) <= 0.5 * 0.15 + 1.5 / fps  # time_var ±15 % on varied demos
+        assert abs((ri[1] - ri[0]) / fps - 0.6) <= 0.6 * 0.15 + 1.5 / fps
+    (tmp_path / "bad.yaml").write_text(spec_text.replace("lower_s: 0.5", "lower_s: -1"))
+    with pytest.raises(ConfigError, match="field 'demonstrator.lower_s'"):
+        load_skill_spec(tmp_path / "bad.yaml")
+    (tmp_path / "typo.yaml").write_text(spec_text.replace("rise_s", "raise_s"))
+    with pytest.raises(ConfigError, match="demonstrator.raise_s"):
+        load_skill_spec(tmp_path / "typo.yaml")

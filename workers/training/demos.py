@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -25,6 +25,7 @@ class DemoSource(Protocol):
     def clip_paths(self) -> Sequence[Path]: ...  # clip files or dataset folders
     @property
     def reference_heights(self) -> Sequence[float]: ...  # heights of the canonical reference clips [m]
+    def demo_config(self) -> Any: ...  # the demonstrator's DemoConfig for synthetic clips and references
 
 
 def _load_clips(path: Path) -> list[Clip]:
@@ -42,8 +43,9 @@ def build_demonstrations(spec: DemoSource, rng: np.random.Generator) -> list[Cli
     """Synthetic clips at the spec's heights (varied by ``rng``) plus the listed clip files."""
     from workers.motion.demonstrator import generate_clip
 
+    config = spec.demo_config()
     clips = [
-        generate_clip(h, rng) for h in spec.synthetic_heights for _ in range(spec.synthetic_per_height)
+        generate_clip(h, rng, config) for h in spec.synthetic_heights for _ in range(spec.synthetic_per_height)
     ]
     for p in spec.clip_paths:
         clips.extend(_load_clips(p))
@@ -56,4 +58,5 @@ def build_reference_clips(spec: DemoSource) -> list[Clip]:
     """Canonical (unvaried) demonstrator clips at the spec's reference heights."""
     from workers.motion.demonstrator import canonical_clip
 
-    return [canonical_clip(h) for h in spec.reference_heights]
+    config = spec.demo_config()
+    return [canonical_clip(h, config) for h in spec.reference_heights]

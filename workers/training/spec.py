@@ -36,6 +36,15 @@ class _Reward(BaseModel):
     precision_m: float = Field(default=0.1, gt=0)
 
 
+class _Demonstrator(BaseModel):
+    """Timing of the synthetic demonstrator (workers.motion.demonstrator.DemoConfig) for this skill's demos and
+    reference; omitted fields keep the demonstrator's defaults."""
+
+    model_config = ConfigDict(extra="forbid")
+    lower_s: float | None = Field(default=None, gt=0)  # lowering into the work posture [s]
+    rise_s: float | None = Field(default=None, gt=0)  # rising back to stand [s]
+
+
 class _Reference(BaseModel):
     model_config = ConfigDict(extra="forbid")
     heights: list[float] = Field(min_length=1)
@@ -57,6 +66,7 @@ class _Spec(BaseModel):
     reward: _Reward = _Reward()
     demonstrations: _Demos
     reference: _Reference
+    demonstrator: _Demonstrator = _Demonstrator()
     preset: str = "fast"
 
     @model_validator(mode="after")
@@ -89,6 +99,13 @@ class SkillSpec:
     preset: str
     source: Path
     raw: dict[str, Any] = field(default_factory=dict)
+    demo_timing: tuple[tuple[str, float], ...] = ()  # DemoConfig overrides (name, seconds) from 'demonstrator'
+
+    def demo_config(self) -> Any:
+        """The demonstrator settings of this skill's synthetic demos and reference clips."""
+        from workers.motion.demonstrator import DemoConfig
+
+        return DemoConfig(**dict(self.demo_timing))
 
     def make_adapter(self) -> Any:
         """The trainer's view of this skill (env factories, demonstrations, BC pairs)."""
@@ -155,4 +172,5 @@ def load_skill_spec(path: str | Path) -> SkillSpec:
         preset=s.preset,
         source=path.resolve(),
         raw=raw,
+        demo_timing=tuple((k, float(v)) for k, v in s.demonstrator.model_dump().items() if v is not None),
     )
