@@ -103,9 +103,11 @@ class SkillSpec:
 
     def demo_config(self) -> Any:
         """The demonstrator settings of this skill's synthetic demos and reference clips."""
+        import dataclasses
+
         from workers.motion.demonstrator import DemoConfig
 
-        return DemoConfig(**dict(self.demo_timing))
+        return dataclasses.replace(DemoConfig(), **dict(self.demo_timing))
 
     def make_adapter(self) -> Any:
         """The trainer's view of this skill (env factories, demonstrations, BC pairs)."""
