@@ -103,11 +103,10 @@ class SkillSpec:
 
     def demo_config(self) -> Any:
         """The demonstrator settings of this skill's synthetic demos and reference clips."""
-        import dataclasses
-
         from workers.motion.demonstrator import DemoConfig
 
-        return dataclasses.replace(DemoConfig(), **dict(self.demo_timing))
+        timing, base = dict(self.demo_timing), DemoConfig()
+        return DemoConfig(lower_s=timing.get("lower_s", base.lower_s), rise_s=timing.get("rise_s", base.rise_s))
 
     def make_adapter(self) -> Any:
         """The trainer's view of this skill (env factories, demonstrations, BC pairs)."""
