@@ -31,6 +31,8 @@ def test_effort_jerk_and_tie_distance_are_measured() -> None:
         assert math.isfinite(r.jerk) and r.jerk > 0.0
     assert calm.finished and 0.0 <= calm.tie_hand_dist_m <= 0.35  # both hands near the tie point while tying
     assert calm.min_hand_dist_m <= calm.tie_hand_dist_m
+    assert 0.0 < calm.lower_s < calm.completion_s  # hands reach the area before it is finished
+    assert 0.0 <= calm.rise_s < 10.0  # and the worker stands up again after it
     assert shaky.jerk > 3.0 * calm.jerk
     assert shaky.effort_nm > calm.effort_nm
     row = summarise([calm], env)["0.80"]

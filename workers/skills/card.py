@@ -209,17 +209,20 @@ def render_card(model: Path, skill: Skill, m: dict[str, Any], dest: Path | None 
         lines += ["", "## Method comparison (same episodes)", "",
                   "Per-height medians averaged over the grid: completion = time to finish the area from the start; "
                   "tie hand dist = the farther hand's distance to the tie point while tying; effort = RMS joint "
-                  "torque; jerk = RMS joint jerk.", "",
+                  "torque; jerk = RMS joint jerk; lower = start to both hands in the area; rise = finish to the root "
+                  "back at 95 % of standing height.", "",
                   "| method | samples | mean success | min success | mean falls | completion [s] | tie hand dist [m] "
-                  "| effort [N·m] | jerk [rad/s³] |", "|---|---|---|---|---|---|---|---|---|"]
+                  "| effort [N·m] | jerk [rad/s³] | lower [s] | rise [s] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
         for name, block in [("shipped", {"heights": m["heights"], "training": m["training"]}), *m["methods"].items()]:
             hs = list(block["heights"].values())
             succ = sum(r["success_rate"] for r in hs) / len(hs)
             fall = sum(r["fall_rate"] for r in hs) / len(hs)
-            cols = [_mean_of(hs, k) for k in ("median_duration_s", "tie_hand_dist_m", "effort_nm", "jerk")]
+            cols = [_mean_of(hs, k) for k in ("median_duration_s", "tie_hand_dist_m", "effort_nm", "jerk", "lower_s",
+                                              "rise_s")]
             lines.append(f"| {name} ({block['training'].get('method')}) | {block['training'].get('samples')} | "
                          f"{succ:.2f} | {min(r['success_rate'] for r in hs):.2f} | {fall:.2f} | {_fmt(cols[0])} | "
-                         f"{_fmt(cols[1], 3)} | {_fmt(cols[2], 1)} | {_fmt(cols[3], 0)} |")
+                         f"{_fmt(cols[1], 3)} | {_fmt(cols[2], 1)} | {_fmt(cols[3], 0)} | {_fmt(cols[4])} | "
+                         f"{_fmt(cols[5])} |")
         lines += ["", "Mann-Whitney U (two-sided; unfinished episodes ranked as slowest):", "",
                   "| a | b | metric | U | p | median a | median b |", "|---|---|---|---|---|---|---|"]
         for r in m["comparison"]:

@@ -28,6 +28,8 @@ class EpisodeResult:
     tie_hand_dist_m: float = float("nan")  # median farther-hand distance while tying (0 < progress < 1) [m]
     effort_nm: float = float("nan")  # RMS over steps and actuators of the joint torque [N·m]
     jerk: float = float("nan")  # RMS over steps and joints of the joint jerk (3rd difference / dt³) [rad/s³]
+    lower_s: float = float("nan")  # from the start until both hands are first in the work area [s]
+    rise_s: float = float("nan")  # from the area's finish until the root is back at 95 % of standing height [s]
 
 
 def run_episode(env: SkillEnv, policy: Policy, height: float, seed: int) -> EpisodeResult:
@@ -43,14 +45,22 @@ def run_episode(env: SkillEnv, policy: Policy, height: float, seed: int) -> Epis
     torque_sq, torque_n = 0.0, 0
     joints = [data.qpos[7:].copy()]
     jerk_sq, jerk_n = 0.0, 0
+    assert env.reference is not None
+    stand_z = 0.95 * float(env.reference.qpos[0, 2])  # the reference's standing root height, 5 % slack
+    root = env.data.xpos[env.idx.root_body]
+    lower, rise = float("nan"), float("nan")
     while not done:
         obs, _, term, trunc, info = env.step(policy(obs[None])[0])
         steps += 1
         min_dist = min(min_dist, info["hand_dist"])
         if 0.0 < info["progress"] < 1.0:
             tie_dist.append(info["hand_dist"])
+        if np.isnan(lower) and info["in_area"]:
+            lower = info["t"] - env.t_start
         if np.isnan(completion) and info["progress"] >= 1.0:
             completion = info["t"] - env.t_start
+        elif not np.isnan(completion) and np.isnan(rise) and float(root[2]) >= stand_z:
+            rise = info["t"] - env.t_start - completion
         done = term or trunc
         if not np.all(np.isfinite(data.qpos)):  # an unstable step: no effort or jerk from its numbers
             continue
@@ -68,7 +78,7 @@ def run_episode(env: SkillEnv, policy: Policy, height: float, seed: int) -> Epis
                          bool(info["progress"] >= 1.0), completion, min_dist, steps,
                          float(np.median(tie_dist)) if tie_dist else float("nan"),
                          float(np.sqrt(torque_sq / torque_n)) if torque_n else float("nan"),
-                         float(np.sqrt(jerk_sq / jerk_n)) if jerk_n else float("nan"))
+                         float(np.sqrt(jerk_sq / jerk_n)) if jerk_n else float("nan"), lower, rise)
 
 
 def zero_policy(obs: np.ndarray) -> np.ndarray:
@@ -112,6 +122,8 @@ def summarise(results: Sequence[EpisodeResult], env: SkillEnv, decimals: int = 2
             "tie_hand_dist_m": _nanmedian([r.tie_hand_dist_m for r in rs]),
             "effort_nm": _nanmedian([r.effort_nm for r in rs]),
             "jerk": _nanmedian([r.jerk for r in rs]),
+            "lower_s": _nanmedian([r.lower_s for r in rs]),
+            "rise_s": _nanmedian([r.rise_s for r in rs]),
             "episodes": len(rs),
         }
     return by_h
