@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -59,3 +60,24 @@ def test_style_scores_the_reference_alone_beside_the_model(tmp_path: Path) -> No
     assert [r["model"].endswith("(reference only)") for r in rows] == [False, True]
     assert all(r["score"] > 0.0 and r["policy_rows"] > 0 for r in rows)
     assert rows[0]["score"] != rows[1]["score"]  # two different motions, scored on the same episodes
+
+
+def test_eval_refuses_a_broken_comparison_model_before_any_episode(tmp_path: Path, monkeypatch: Any) -> None:
+    import shutil
+
+    import workers.skills.card as card
+    from site_abs.cli import main
+
+    model = tmp_path / "rebar_tie"
+    shutil.copytree(ROOT / "models" / "rebar_tie", model, ignore=shutil.ignore_patterns("tb", "history", "methods"))
+    (model / "methods" / "broken").mkdir(parents=True)  # a comparison folder without its files
+
+    def no_episodes(*args: Any, **kwargs: Any) -> Any:
+        raise AssertionError("an episode ran before the broken comparison model was refused")
+
+    monkeypatch.setattr(card, "evaluate", no_episodes)
+    out = tmp_path / "eval"
+    rc = main(["eval", str(model), "--episodes", "1", "--heights", "0.5", "--methods", "reference", "broken",
+               "--out", str(out)])
+    assert rc == 2
+    assert not out.exists()

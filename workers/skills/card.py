@@ -97,11 +97,15 @@ def evaluate_and_write(model: Path, heights: Sequence[float] | None, episodes: i
     check_card_overwrite(model, out, update_card)
     env = main.make_env()
     names = ["shipped", *methods]
+    # Every comparison model is loaded (its manifest verified) before the first episode: a broken one stops
+    # the evaluation now, not after the others have run.
+    loaded = {name: (main.act, _training_block(main)) if name == "shipped" else _policy_for(model, name, main)
+              for name in names}
     bar = tqdm(total=len(names) * len(heights) * episodes, unit="ep", file=sys.stderr, dynamic_ncols=True)
     results: dict[str, Sequence[EpisodeResult]] = {}
     blocks: dict[str, dict[str, Any]] = {}
     for name in names:
-        policy, block = (main.act, _training_block(main)) if name == "shipped" else _policy_for(model, name, main)
+        policy, block = loaded[name]
         bar.set_description(name)
         results[name] = evaluate(env, policy, heights, episodes, seed, progress=bar.update)
         blocks[name] = block
