@@ -81,3 +81,11 @@ def test_eval_refuses_a_broken_comparison_model_before_any_episode(tmp_path: Pat
                "--out", str(out)])
     assert rc == 2
     assert not out.exists()
+
+
+def test_card_machine_line_follows_the_training_preset() -> None:
+    from workers.skills.card import _machine
+
+    assert _machine({"vec_env": "batched", "vec_threads": 2, "torch_threads": 1, "update_threads": 2}) == (
+        "BatchedVecEnv on 2 threads; torch threads 1 in rollouts, 2 in updates")
+    assert _machine({"torch_threads": 1}).startswith("DummyVecEnv; ")  # runs from before the field existed

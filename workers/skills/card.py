@@ -180,6 +180,16 @@ def _validated_lines(m: dict[str, Any]) -> list[str]:
     return out
 
 
+def _machine(preset: dict[str, Any]) -> str:
+    """How the run stepped its envs and used torch, from the preset in training.json (older runs: DummyVecEnv)."""
+    vec = preset.get("vec_env", "dummy")
+    envs = {"dummy": "DummyVecEnv", "threaded": "ThreadedVecEnv", "batched": "BatchedVecEnv"}.get(vec, vec)
+    if vec != "dummy":
+        envs += f" on {preset.get('vec_threads', 1)} threads"
+    return (f"{envs}; torch threads {preset.get('torch_threads', 1)} in rollouts, "
+            f"{preset.get('update_threads', 1)} in updates")
+
+
 def _mean_of(rows: list[dict[str, Any]], key: str) -> float | None:
     """Mean of ``key`` over the rows that have a number for it (older metrics lack the newer keys)."""
     vals = [r[key] for r in rows if isinstance(r.get(key), int | float)]
@@ -201,7 +211,7 @@ def render_card(model: Path, skill: Skill, m: dict[str, Any], dest: Path | None 
              f"- Command: `{t['command']}`",
              f"- Method: {t['method']}, preset `{t['preset']['name']}`, seed {t['seed']}",
              f"- Samples: {t['samples']:,}; wall-clock {t['wall_clock_s']:.0f} s; samples/s {t['samples_per_s']}",
-             "- Machine: 2 CPU cores, one torch thread, DummyVecEnv", "",
+             f"- Machine: 2 CPU cores; {_machine(t.get('preset', {}))}", "",
              f"## Results ({m['episodes_per_height']} episodes per height, default start, deterministic policy)", "",
              "| height [m] | success | falls | median completion [s] | demo completion [s] | median min hand dist [m] |",
              "|---|---|---|---|---|---|"]
