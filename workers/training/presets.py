@@ -94,7 +94,7 @@ FAST = Preset(
     bc=BCConfig(epochs=20, batch_size=512, lr=1e-3, log_std=-2.0),
     checkpoint_every=40_960,
     # All envs in one native call on both cores, two torch threads in the updates: the same weights as
-    # DummyVecEnv with one thread (tests/test_batched_vec.py), 1.4-1.55x its samples/s with 8-32 envs on the
+    # DummyVecEnv with one thread (tests/test_batched_vec.py), 1.3-1.55x its samples/s with 8-32 envs on the
     # idle 2-core machine (benchmarks/bench_train.py, README section (g)).
     vec_env="batched",
     vec_threads=2,
