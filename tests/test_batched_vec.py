@@ -1,57 +1,27 @@
 """BatchedVecEnv (all skill envs in one native call, GIL released) gives DummyVecEnv's rollouts bit for
 bit at any thread count, across falls and auto-resets; its native call refuses mismatched MuJoCo structs
-instead of stepping foreign memory; the trainer learns the same weights with it and with two torch
-threads in the updates as with DummyVecEnv and one thread, whatever torch's global generator held before."""
+instead of stepping foreign memory. (The trainer's weights with it: tests/test_threaded_vec.py.)"""
 
 from __future__ import annotations
 
 import dataclasses
 import pickle
-import textwrap
-from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pytest
-import torch
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv
+from vec_helpers import rollout, skill_fns
 
 from workers import kernel
 from workers.errors import ConfigError
-from workers.skill_env import SkillEnv, SkillEnvConfig
 from workers.training import (
     BatchedVecEnv,
-    TrainRequest,
     get_preset,
-    load_skill_spec,
     make_vec_env,
     mj_step_address,
-    train,
 )
-
-
-def _rollout(venv: VecEnv, actions: np.ndarray) -> list[Any]:
-    venv.seed(7)
-    out: list[Any] = [venv.reset(), list(venv.reset_infos)]
-    for a in actions:
-        out.append(venv.step(a))
-        out.append(list(venv.reset_infos))
-    venv.close()
-    return out
-
-
-def _skill_fns(library: Any, n: int, **cfg: Any) -> list[Callable[[], gym.Env]]:
-    def make(i: int) -> Callable[[], gym.Env]:
-        def _f() -> gym.Env:
-            env = SkillEnv(library, SkillEnvConfig(height_range=(0.1, 1.5), **cfg))
-            env.reset(seed=100 + i)
-            return env
-
-        return _f
-
-    return [make(i) for i in range(n)]
 
 
 @pytest.mark.parametrize("action_mode", ["residual", "absolute"])
@@ -60,23 +30,23 @@ def test_batched_rollouts_are_bit_identical_to_dummy(reference_library: Any, act
     rng = np.random.default_rng(0)
     # Large actions topple workers within a few dozen steps: falls, terminal observations, auto-resets.
     actions = rng.uniform(-1.0, 1.0, size=(steps, n, 28)).astype(np.float32)
-    want = _rollout(DummyVecEnv(_skill_fns(reference_library, n, action_mode=action_mode)), actions)
+    want = rollout(DummyVecEnv(skill_fns(reference_library, n, action_mode=action_mode)), actions)
     dones = np.array([step[2] for step in want[2::2]])
     assert dones.sum() >= 3, "the rollout should cross several episode ends"
     blob = pickle.dumps(want)
     for threads in (1, 2, 3, 8):
-        got = _rollout(BatchedVecEnv(_skill_fns(reference_library, n, action_mode=action_mode), threads), actions)
+        got = rollout(BatchedVecEnv(skill_fns(reference_library, n, action_mode=action_mode), threads), actions)
         assert pickle.dumps(got) == blob, f"{threads} threads"
 
 
 def test_float64_actions_step_as_the_env_does(reference_library: Any) -> None:
     actions = np.random.default_rng(3).uniform(-1.0, 1.0, size=(40, 2, 28))  # float64, as a user may pass
-    want = _rollout(DummyVecEnv(_skill_fns(reference_library, 2)), actions)
-    assert pickle.dumps(_rollout(BatchedVecEnv(_skill_fns(reference_library, 2), 2), actions)) == pickle.dumps(want)
+    want = rollout(DummyVecEnv(skill_fns(reference_library, 2)), actions)
+    assert pickle.dumps(rollout(BatchedVecEnv(skill_fns(reference_library, 2), 2), actions)) == pickle.dumps(want)
 
 
 def test_step_batch_refuses_structs_that_are_not_the_envs(reference_library: Any) -> None:
-    venv = BatchedVecEnv(_skill_fns(reference_library, 2), 2)
+    venv = BatchedVecEnv(skill_fns(reference_library, 2), 2)
     venv.reset()
     h = [e.unwrapped.batch_step for e in venv.envs]
     swapped = np.array([[h[0].model_address, h[1].data_address], [h[1].model_address, h[0].data_address]],
@@ -115,35 +85,3 @@ def test_envs_without_a_native_step_are_config_errors() -> None:
         BatchedVecEnv([_NotASkill], 0)
     with pytest.raises(ConfigError, match="update_threads must be >= 1"):
         dataclasses.replace(get_preset("fast"), update_threads=0)
-
-
-TINY = """
-name: tiny_tie
-task: tie_area
-height_range: [0.5, 0.8]
-area_half_size: [0.12, 0.12, 0.10]
-work_s: 3.0
-start_phase: lower
-demonstrations:
-  synthetic: {heights: [0.5, 0.8], per_height: 1, seed: 0}
-reference: {heights: [0.5, 0.8]}
-preset: fast
-"""
-
-
-def test_trainer_learns_the_same_weights_batched_and_with_two_update_threads(tmp_path: Path) -> None:
-    spec_path = tmp_path / "tiny.yaml"
-    spec_path.write_text(textwrap.dedent(TINY))
-    spec = load_skill_spec(spec_path)
-    base = get_preset("fast")
-    ppo = dataclasses.replace(base.ppo, n_envs=3, n_steps=64, batch_size=192)
-    weights = {}
-    for k, (name, vec, threads, update) in enumerate((("dummy", "dummy", 1, 1), ("batched", "batched", 2, 2))):
-        preset = dataclasses.replace(base, ppo=ppo, vec_env=vec, vec_threads=threads, update_threads=update)
-        out = tmp_path / name
-        torch.manual_seed(1234 + k)  # another global generator state each run: the trainer seeds its own
-        train(TrainRequest(spec, preset, steps=384, seed=0, out=out, progress=False))
-        weights[name] = [(out / f).read_bytes() for f in ("policy.safetensors", "discriminator.safetensors",
-                                                         "obs_norm.safetensors")]
-    assert torch.get_num_threads() == base.torch_threads  # the trainer restores the rollout threads
-    assert weights["dummy"] == weights["batched"]

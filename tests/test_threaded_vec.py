@@ -15,10 +15,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv
+from vec_helpers import TINY, rollout, skill_fns
 
 from workers.errors import ConfigError
-from workers.skill_env import SkillEnv, SkillEnvConfig
 from workers.training import (
     ThreadedVecEnv,
     TrainRequest,
@@ -28,28 +28,6 @@ from workers.training import (
     split_envs,
     train,
 )
-
-
-def _rollout(venv: VecEnv, actions: np.ndarray) -> list[Any]:
-    venv.seed(7)
-    out: list[Any] = [venv.reset(), list(venv.reset_infos)]
-    for a in actions:
-        out.append(venv.step(a))
-        out.append(list(venv.reset_infos))
-    venv.close()
-    return out
-
-
-def _skill_fns(library: Any, n: int) -> list[Callable[[], gym.Env]]:
-    def make(i: int) -> Callable[[], gym.Env]:
-        def _f() -> gym.Env:
-            env = SkillEnv(library, SkillEnvConfig(height_range=(0.1, 1.5)))
-            env.reset(seed=100 + i)
-            return env
-
-        return _f
-
-    return [make(i) for i in range(n)]
 
 
 def test_split_envs_covers_every_env_once() -> None:
@@ -64,12 +42,12 @@ def test_skill_env_rollouts_are_bit_identical_to_dummy(reference_library) -> Non
     rng = np.random.default_rng(0)
     # Large actions topple workers within a few dozen steps: falls, terminal observations, auto-resets.
     actions = rng.uniform(-1.0, 1.0, size=(steps, n, 28)).astype(np.float32)
-    want = _rollout(DummyVecEnv(_skill_fns(reference_library, n)), actions)
+    want = rollout(DummyVecEnv(skill_fns(reference_library, n)), actions)
     dones = np.array([step[2] for step in want[2::2]])
     assert dones.sum() >= 3, "the rollout should cross several episode ends"
     blob = pickle.dumps(want)
     for threads in (1, 2, 3):
-        got = _rollout(ThreadedVecEnv(_skill_fns(reference_library, n), threads), actions)
+        got = rollout(ThreadedVecEnv(skill_fns(reference_library, n), threads), actions)
         assert pickle.dumps(got) == blob, f"{threads} threads"
 
 
@@ -83,9 +61,9 @@ def test_walk_env_rollouts_are_bit_identical_to_dummy() -> None:
         return [make(i) for i in range(3)]
 
     actions = np.random.default_rng(1).uniform(-1.0, 1.0, size=(60, 3, 28)).astype(np.float32)
-    want = _rollout(DummyVecEnv(fns()), actions)
+    want = rollout(DummyVecEnv(fns()), actions)
     assert any(step[2].any() for step in want[2::2])
-    assert pickle.dumps(_rollout(ThreadedVecEnv(fns(), 2), actions)) == pickle.dumps(want)
+    assert pickle.dumps(rollout(ThreadedVecEnv(fns(), 2), actions)) == pickle.dumps(want)
 
 
 class _Boom(gym.Env[np.ndarray, np.ndarray]):
@@ -130,32 +108,23 @@ def test_bad_vec_env_choices_are_config_errors() -> None:
         dataclasses.replace(get_preset("fast"), vec_threads=0)
 
 
-TINY = """
-name: tiny_tie
-task: tie_area
-height_range: [0.5, 0.8]
-area_half_size: [0.12, 0.12, 0.10]
-work_s: 3.0
-start_phase: lower
-demonstrations:
-  synthetic: {heights: [0.5, 0.8], per_height: 1, seed: 0}
-reference: {heights: [0.5, 0.8]}
-preset: fast
-"""
-
-
-def test_trainer_learns_the_same_weights_with_either_vec_env(tmp_path: Path) -> None:
+def test_trainer_learns_the_same_weights_with_every_vec_env(tmp_path: Path) -> None:
+    """DummyVecEnv with one thread, ThreadedVecEnv, and BatchedVecEnv with two torch threads in the updates,
+    each from another state of torch's global generator (the trainer seeds its own)."""
     spec_path = tmp_path / "tiny.yaml"
     spec_path.write_text(textwrap.dedent(TINY))
     spec = load_skill_spec(spec_path)
     base = get_preset("fast")
     ppo = dataclasses.replace(base.ppo, n_envs=3, n_steps=64, batch_size=192)
     weights = {}
-    for vec, threads in (("dummy", 1), ("threaded", 2)):
-        preset = dataclasses.replace(base, ppo=ppo, vec_env=vec, vec_threads=threads)
+    runs = (("dummy", 1, 1), ("threaded", 2, 1), ("batched", 2, 2))
+    for k, (vec, threads, update) in enumerate(runs):
+        preset = dataclasses.replace(base, ppo=ppo, vec_env=vec, vec_threads=threads, update_threads=update)
         out = tmp_path / vec
-        torch.manual_seed(0)  # harmless: the trainer seeds torch's global generator itself
+        torch.manual_seed(1234 + k)
         train(TrainRequest(spec, preset, steps=384, seed=0, out=out, progress=False))
         weights[vec] = [(out / f).read_bytes() for f in ("policy.safetensors", "discriminator.safetensors",
                                                         "obs_norm.safetensors")]
+    assert torch.get_num_threads() == base.torch_threads  # the trainer restores the rollout threads
+    assert weights["dummy"] == weights["batched"]
     assert weights["dummy"] == weights["threaded"]

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from vec_helpers import TINY
 
 from workers.errors import ConfigError, ModelFileError
 from workers.skills.loader import Skill
@@ -17,18 +18,6 @@ from workers.training.spec import load_skill_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 
-TINY = """
-name: tiny_tie
-task: tie_area
-height_range: [0.5, 0.8]
-area_half_size: [0.12, 0.12, 0.10]
-work_s: 3.0
-start_phase: lower
-demonstrations:
-  synthetic: {heights: [0.5, 0.8], per_height: 1, seed: 0}
-reference: {heights: [0.5, 0.8]}
-preset: fast
-"""
 
 
 @pytest.fixture(scope="module")
@@ -95,18 +84,7 @@ def test_bc_gail_trains_checkpoints_and_loads(tiny_spec: Path, tmp_path: Path) -
 def test_spec_demonstrator_timing_reaches_the_reference_and_demos(tmp_path: Path) -> None:
     from workers.training.demos import build_demonstrations, build_reference_clips
 
-    spec_text = textwrap.dedent("""
-        name: timed_tie
-        task: tie_area
-        height_range: [0.5, 0.8]
-        area_half_size: [0.12, 0.12, 0.10]
-        work_s: 3.0
-        start_phase: lower
-        demonstrations:
-          synthetic: {heights: [0.5], per_height: 1, seed: 0}
-        reference: {heights: [0.8]}
-        demonstrator: {lower_s: 0.5, rise_s: 0.6}
-        """)
+    spec_text = TINY.replace("preset: fast", "demonstrator: {lower_s: 0.5, rise_s: 0.6}\npreset: fast")
     (tmp_path / "timed.yaml").write_text(spec_text)
     spec = load_skill_spec(tmp_path / "timed.yaml")
     assert spec.demo_config().lower_s == 0.5 and spec.demo_config().rise_s == 0.6
