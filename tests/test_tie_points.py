@@ -379,3 +379,24 @@ def test_reach_feedback_twists_the_trunk_only_when_the_tool_arm_is_at_its_limits
     arms_only, err_arms = servo(across, tool=-1)
     assert arms_only.offset[TWIST_JOINT] == 0.0 and far.offset[TWIST_JOINT] != 0.0
     assert err_far < err_arms - 0.02  # the trunk turned to bring the tool hand closer
+
+
+def test_reach_retracts_with_its_own_time_constant_once_every_tie_is_done() -> None:
+    from workers.tie_points import reach_step
+
+    legacy = TiePointsConfig()
+    fast = TiePointsConfig(reach_retract_tau_s=0.05)
+    assert legacy.retract_tau_s(True) == legacy.retract_tau_s(False) == legacy.reach_tau_s
+    assert fast.retract_tau_s(False) == fast.reach_tau_s and fast.retract_tau_s(True) == 0.05
+    with pytest.raises(ValueError, match="reach_retract_tau_s"):
+        TiePointsConfig(reach_retract_tau_s=0.0)
+    offset = np.full(28, 0.3)
+    left = {}
+    for name, cfg in (("legacy", legacy), ("fast", fast)):
+        delta = offset.copy()  # fully reached; the last tie just finished
+        for _ in range(3):  # 0.1 s of retraction
+            reach_step(delta, offset, True, 5.0, 0.0, 1.0, 1 / 30, cfg.retract_tau_s(True))
+        left[name] = float(delta[0])
+    assert left["fast"] < 0.02 < 0.1 < left["legacy"] < 0.3
+    spec = load_skill_spec("workers/skill_specs/rebar_tie_points.yaml")
+    assert spec.env.ties is not None and spec.env.ties.reach_retract_tau_s == 0.05

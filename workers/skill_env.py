@@ -426,7 +426,8 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
         """Tie mode: the reference joints now (28,) [rad] plus the reach toward the current tie point.
 
         The reach offset (:func:`workers.tie_points.reach_offsets`) fades in over the lowering, follows the
-        current point with time constant ``reach_tau_s`` and fades out once every tie is done; with
+        current point with time constant ``reach_tau_s`` and fades out once every tie is done (with
+        ``reach_retract_tau_s`` when set); with
         ``reach_feedback_per_s`` the arms' closed-loop offset (:class:`workers.tie_points.ReachFeedback`) is
         added once the tie posture is reached. Advanced once per call (one control step).
         """
@@ -436,7 +437,7 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._reach is not None:
             reach_step(self._reach_delta, self._reach[min(ties.index, ties.count - 1)], ties.all_done, self.t,
                        float(ref.phase_times[PHASE_ORDER.index("lower")]), ref.tie_interval[0], self.cfg.control_dt,
-                       tc.reach_tau_s)
+                       tc.retract_tau_s(ties.all_done))
             joints = joints + self._reach_delta
         if self._feedback is None:
             return joints
@@ -444,7 +445,7 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
         targets = feedback_targets(ties.current, not ties.all_done, self.t, ref.tie_interval[0], self.area.yaw,
                                    tc.tool_index)
         return self._feedback.apply(self.model, self.data, self._hand_sites, self.idx.qvel_joints, targets, joints,
-                                    self._ranges, self.cfg.control_dt, tc.reach_tau_s)
+                                    self._ranges, self.cfg.control_dt, tc.retract_tau_s(ties.all_done))
 
     def _check_fall(self) -> bool:
         """Set :attr:`fallen` after a step (a fall, or a numerically unstable state); True if unstable."""

@@ -45,6 +45,15 @@ class TiePointsConfig:
     reach_gravity: bool = False  # the reach offsets also hold the upper body against gravity (τ_g / k_p)
     reach_feedback_per_s: float = 0.0  # closed-loop reach: integral gain of the arms' task-space feedback [1/s]; 0 = open loop
     reach_feedback_damping_m: float = 0.05  # damping of its least-squares step [m]
+    reach_retract_tau_s: float | None = None  # time constant of the arms' return once every tie is done [s];
+    # None = reach_tau_s (models trained before the field existed)
+
+    def retract_tau_s(self, all_done: bool) -> float:
+        """Time constant of the reach offsets now: :attr:`reach_retract_tau_s` once every tie is done (when set),
+        else :attr:`reach_tau_s` [s]."""
+        if all_done and self.reach_retract_tau_s is not None:
+            return self.reach_retract_tau_s
+        return self.reach_tau_s
 
     def __post_init__(self) -> None:
         lo, hi = self.count
@@ -58,6 +67,8 @@ class TiePointsConfig:
             raise ValueError(f"ties.reach_tol_m must be in (0, 0.2] m, got {self.reach_tol_m}")
         if not 0.0 <= self.reach_feedback_per_s <= 100.0:
             raise ValueError(f"ties.reach_feedback_per_s must be in [0, 100] 1/s, got {self.reach_feedback_per_s}")
+        if self.reach_retract_tau_s is not None and not self.reach_retract_tau_s > 0.0:
+            raise ValueError(f"ties.reach_retract_tau_s must be > 0 s (or unset), got {self.reach_retract_tau_s}")
         if not 0.0 < self.reach_feedback_damping_m <= 1.0:
             raise ValueError(f"ties.reach_feedback_damping_m must be in (0, 1] m, got {self.reach_feedback_damping_m}")
 

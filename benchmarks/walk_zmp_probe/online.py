@@ -31,6 +31,7 @@ def run(  # noqa: C901 - a probe: one function reads top to bottom
     verbose=False,
     lead=1,
     seed=None,
+    ff=0.0,
 ):
     model = load_model()
     dt = 1 / 120
@@ -50,6 +51,11 @@ def run(  # noqa: C901 - a probe: one function reads top to bottom
         ik.solve(kin, tasks)
         return kin.qpos.copy()
 
+    ff_off = None
+    if ff:
+        from feedforward import feedforward_offsets
+
+        ff_off = ff * feedforward_offsets(model, idx, t, com, zmp, fL, fR, zpel)
     q0 = solve(0, com[0], fL[0], fR[0])
     d = mujoco.MjData(model)
     settle(model, d, idx, q0)
@@ -98,6 +104,8 @@ def run(  # noqa: C901 - a probe: one function reads top to bottom
                 continue
             tgt[J["hip_flex" + sfx]] += k_pitch * pitch
             tgt[J["hip_abd" + sfx]] += (k_roll * roll) * (1 if side == 1 else -1)
+        if ff_off is not None:
+            tgt += ff_off[min(k + lead, len(ff_off) - 1)]
         d.ctrl[idx.ctrl] = tgt
         for _ in range(4):
             mujoco.mj_step(model, d)

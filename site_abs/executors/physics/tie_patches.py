@@ -165,7 +165,8 @@ class PatchWork:
         if seq is None or self.reach is None:
             return joints
         reach_step(self.delta, self.reach[min(seq.index, seq.count - 1)], seq.all_done, tau,
-                   float(ref.phase_times[PHASE_ORDER.index("lower")]), ref.tie_interval[0], dt, self.cfg.reach_tau_s)
+                   float(ref.phase_times[PHASE_ORDER.index("lower")]), ref.tie_interval[0], dt,
+                   self.cfg.retract_tau_s(seq.all_done))
         return joints + self.delta
 
     def closed_loop(self, joints: np.ndarray, model: mujoco.MjModel, data: mujoco.MjData, body: BodyIndex,
@@ -179,7 +180,7 @@ class PatchWork:
                                    self.cfg.tool_index)
         sites = np.array([body.sites["hand_l"], body.sites["hand_r"]])
         return self.feedback.apply(model, data, sites, body.qvel_joints, targets, joints, ranges, dt,
-                                   self.cfg.reach_tau_s)
+                                   self.cfg.retract_tau_s(seq.all_done))
 
     def advance(self, hands: np.ndarray, half_size: tuple[float, float, float], yaw: float, dt: float) -> bool:
         """One control step of tying with the hands (2, 3) [m] after the step; True when a tie finished."""
