@@ -400,3 +400,39 @@ def test_reach_retracts_with_its_own_time_constant_once_every_tie_is_done() -> N
     assert left["fast"] < 0.02 < 0.1 < left["legacy"] < 0.3
     spec = load_skill_spec("workers/skill_specs/rebar_tie_points.yaml")
     assert spec.env.ties is not None and spec.env.ties.reach_retract_tau_s == 0.05
+
+
+def test_reach_feedback_bends_the_trunk_when_the_straight_tool_arm_falls_short(tie_env: SkillEnv) -> None:
+    import mujoco
+
+    from workers.tie_points import BEND_JOINT, TWIST_JOINT, ReachFeedback, hand_targets
+
+    env = tie_env
+    m, d = env.model, mujoco.MjData(env.model)
+    sites = np.array([env.idx.sites["hand_l"], env.idx.sites["hand_r"]])
+    ranges, dt = env._ranges, 1 / 30
+
+    def servo(height: float, move: np.ndarray, trunk: str) -> tuple[ReachFeedback, float]:
+        ref = env._get_reference(height)
+        hold = ref.qpos[ref.index(ref.tie_interval[0])].copy()
+        joints = hold[7:].copy()
+        d.qpos[:] = hold
+        mujoco.mj_fwdPosition(m, d)
+        goal = d.site_xpos[sites[1]] + move
+        fb = ReachFeedback(gain=8.0, damping=0.05, tool=1, trunk=trunk)  # type: ignore[arg-type]
+        d.qpos[:] = hold
+        mujoco.mj_fwdPosition(m, d)
+        for _ in range(150):
+            d.qpos[7:] = fb.apply(m, d, sites, env.idx.qvel_joints, hand_targets(goal, 0.0, 1), joints, ranges, dt, 0.2)
+            mujoco.mj_fwdPosition(m, d)
+        return fb, float(np.linalg.norm(d.site_xpos[sites[1]] - goal))
+
+    near, err = servo(1.3, np.array([0.02, -0.02, -0.02]), "twist_bend")  # a bent arm, in its reach: arms only
+    assert err < 1e-3 and near.offset[BEND_JOINT] == 0.0 and near.offset[TWIST_JOINT] == 0.0
+    low = np.array([0.25, 0.0, -0.3])  # at a slab, forward and down beyond the arm's reach
+    bent, err_bent = servo(0.3, low, "twist_bend")
+    twist, err_twist = servo(0.3, low, "twist")
+    assert twist.offset[BEND_JOINT] == 0.0 and bent.offset[BEND_JOINT] > 0.05  # bent forward (positive = flexion)
+    assert err_bent < err_twist - 0.02, (err_bent, err_twist)
+    with pytest.raises(ValueError, match="reach_feedback_trunk"):
+        TiePointsConfig(reach_feedback_trunk="hips")  # type: ignore[arg-type]

@@ -137,8 +137,7 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
         self._reach: np.ndarray | None = None  # tie mode: IK reach offsets (K, 28) of the points [rad]
         self._reach_delta = np.zeros(NUM_JOINTS)  # tie mode: reach offset added to the reference now [rad]
         tcfg = self.cfg.ties
-        self._feedback = (ReachFeedback(tcfg.reach_feedback_per_s, tcfg.reach_feedback_damping_m, tcfg.tool_index)
-                          if tcfg is not None and tcfg.reach_feedback_per_s > 0 else None)  # tie mode: closed-loop reach
+        self._feedback = ReachFeedback.from_config(tcfg) if tcfg is not None else None  # tie mode: closed-loop reach
         self._ik_data: mujoco.MjData | None = None  # tie mode: scratch data of the reach IK
         self._native = self._make_native()
 

@@ -26,6 +26,7 @@ from workers.body import JOINT_NAMES, NUM_JOINTS, BodyIndex
 from workers.tasks import TaskRewardConfig
 
 ToolHand = Literal["left", "right"]
+TrunkMode = Literal["twist", "twist_bend"]
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,7 @@ class TiePointsConfig:
     reach_gravity: bool = False  # the reach offsets also hold the upper body against gravity (τ_g / k_p)
     reach_feedback_per_s: float = 0.0  # closed-loop reach: integral gain of the arms' task-space feedback [1/s]; 0 = open loop
     reach_feedback_damping_m: float = 0.05  # damping of its least-squares step [m]
+    reach_feedback_trunk: TrunkMode = "twist"  # trunk joints the tool arm's closed loop may add (ReachFeedback)
     reach_retract_tau_s: float | None = None  # time constant of the arms' return once every tie is done [s];
     # None = reach_tau_s (models trained before the field existed)
 
@@ -67,6 +69,8 @@ class TiePointsConfig:
             raise ValueError(f"ties.reach_tol_m must be in (0, 0.2] m, got {self.reach_tol_m}")
         if not 0.0 <= self.reach_feedback_per_s <= 100.0:
             raise ValueError(f"ties.reach_feedback_per_s must be in [0, 100] 1/s, got {self.reach_feedback_per_s}")
+        if self.reach_feedback_trunk not in ("twist", "twist_bend"):
+            raise ValueError(f"ties.reach_feedback_trunk must be 'twist' or 'twist_bend', got {self.reach_feedback_trunk!r}")
         if self.reach_retract_tau_s is not None and not self.reach_retract_tau_s > 0.0:
             raise ValueError(f"ties.reach_retract_tau_s must be > 0 s (or unset), got {self.reach_retract_tau_s}")
         if not 0.0 < self.reach_feedback_damping_m <= 1.0:
@@ -233,6 +237,11 @@ ARM_JOINTS: tuple[tuple[int, ...], tuple[int, ...]] = tuple(  # type: ignore[ass
     tuple(JOINT_NAMES.index(f"{j}_{side}") for j in ("shoulder_flex", "shoulder_abd", "shoulder_rot", "elbow", "wrist"))
     for side in "lr")  # (left, right) arm joints, JOINT_NAMES indices
 TWIST_JOINT = JOINT_NAMES.index("abdomen_z")  # the trunk's twist, the tool arm's extra joint at its limits
+BEND_JOINT = JOINT_NAMES.index("abdomen_y")  # the trunk's forward bend (the tool arm's reach at slab heights)
+#: The tool arm's extra trunk joints in the closed loop: "twist" (session 8) takes the twist when an arm joint
+#: is at a range end; "twist_bend" takes the twist and the forward bend then, and also when the arm's own step
+#: leaves more than half the error (a straight arm at its reach: no joint is at a limit, the step is ~0).
+TRUNK_JOINTS: dict[str, tuple[int, ...]] = {"twist": (TWIST_JOINT,), "twist_bend": (TWIST_JOINT, BEND_JOINT)}
 
 
 def hand_targets(point: np.ndarray, yaw: float, tool: int) -> np.ndarray:
@@ -265,7 +274,9 @@ class ReachFeedback:
     the site Jacobian of the body as it is) toward its hand target, times ``gain · dt``, accumulates in
     :attr:`offset`, which is added to the PD targets, kept inside the joint ranges (anti-windup). Joints
     held at a range end drop out of the step, which is solved again on the others (for the tool arm with
-    the trunk's twist, :data:`TWIST_JOINT`). While there is no target (lowering, rising) the offset
+    the trunk's twist; with ``trunk="twist_bend"`` with the twist and the forward bend, and also when the
+    arm's own step leaves more than half the error, as a straight arm at the end of its reach does:
+    :data:`TRUNK_JOINTS`). While there is no target (lowering, rising) the offset
     decays with ``tau_s``. It is the arms' servo, not a decision: which point, when, and the balance stay
     with the policy and the reference.
     """
@@ -273,8 +284,17 @@ class ReachFeedback:
     gain: float  # integral gain [1/s]
     damping: float  # damping of the least-squares step [m]
     tool: int = 1  # index of the tool hand in (hand_l, hand_r)
+    trunk: TrunkMode = "twist"  # the tool arm's extra trunk joints (TRUNK_JOINTS) and when it takes them
     offset: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))  # accumulated joint offset [rad]
     _jac: np.ndarray | None = field(default=None, repr=False)
+
+    @staticmethod
+    def from_config(cfg: TiePointsConfig) -> ReachFeedback | None:
+        """The closed loop a tie-by-tie skill declares (None: its reach is open loop)."""
+        if cfg.reach_feedback_per_s <= 0:
+            return None
+        return ReachFeedback(cfg.reach_feedback_per_s, cfg.reach_feedback_damping_m, cfg.tool_index,
+                             cfg.reach_feedback_trunk)
 
     def reset(self) -> None:
         self.offset[:] = 0.0
@@ -306,16 +326,21 @@ class ReachFeedback:
             clamped = ((q <= ranges[cols, 0] + 1e-9) & (step < 0)) | ((q >= ranges[cols, 1] - 1e-9) & (step > 0))
             # For the tool arm the trunk's twist joins that re-solve: a point across the body (the tool hand to the
             # far side of a wall patch) is out of the arm's own range (docs/tie_by_tie.md).
-            if clamped.any() and not clamped.all():
+            stalled = False
+            if arm == self.tool and self.trunk == "twist_bend":
+                resid = err - jac @ step
+                stalled = float(resid @ resid) > 0.25 * float(err @ err)
+            if (clamped.any() and not clamped.all()) or stalled:
                 free = ~clamped
                 sub = jac[:, free]
+                trunk = list(TRUNK_JOINTS[self.trunk])
                 if arm == self.tool:
-                    sub = np.hstack([sub, self._jac[:, qvel_joints[[TWIST_JOINT]]]])
+                    sub = np.hstack([sub, self._jac[:, qvel_joints[trunk]]])
                 sol = sub.T @ np.linalg.solve(sub @ sub.T + lam2 * np.eye(3), err)
                 step = np.zeros_like(step)
                 step[free] = sol[:int(free.sum())]
                 if arm == self.tool:
-                    off[TWIST_JOINT] += self.gain * dt * sol[-1]
+                    off[trunk] += self.gain * dt * sol[int(free.sum()):]
             off[cols] += self.gain * dt * step
         np.clip(joints + off, ranges[:, 0], ranges[:, 1], out=off)
         off -= joints

@@ -39,11 +39,15 @@ demonstrator: {lower_s: 0.5, rise_s: 0.6}   # human timing, as rebar_tie_human (
 # trunk against gravity under PD (tau_g / k_p); without it the arms sag by about the tie tolerance.
 ties: {count: [1, 4], spacing_m: [0.10, 0.20], cycle_s: [0.8, 6.0], reach_tol_m: 0.03, tool_hand: right,
        vertical_from_m: 1.0, w_tie: 10.0, reach_allow_s: 2.0, reach_reference: true, reach_tau_s: 0.2, reach_gravity: true,
-       reach_feedback_per_s: 8.0, reach_feedback_damping_m: 0.05, reach_retract_tau_s: 0.05}
+       reach_feedback_per_s: 8.0, reach_feedback_damping_m: 0.05, reach_feedback_trunk: twist_bend,
+       reach_retract_tau_s: 0.05}
 # reach_feedback_per_s: the arms' closed-loop reach (workers/tie_points.py ReachFeedback): the open-loop IK misses
 # by 1-5 cm once the body leans in the physics; with the loop closed the tool hand comes within 0.1-1.5 cm at
 # 0.1-1.55 m (rebar_tie_human's weights, no training; docs/tie_by_tie.md). Gain 8/s: a 0.125 s time constant.
 # reach_retract_tau_s: the arms come back with a 0.05 s time constant once the last tie is done (reach_tau_s 0.2 s
 # before): on session 8's intermediate checkpoint that cut the falls after the rise at 0.25 / 0.45 m from 1 / 4 to
 # 0 / 2 of 6 episodes (docs/tie_by_tie.md).
+# reach_feedback_trunk twist_bend: at slab heights the tool arm ends straight 2-3 cm short of the point (no joint at
+# a limit, its own step ~0); the trunk's bend and twist then join its step. On session 8's model without training,
+# 10 episodes at 0.10 m: 18 -> 29 of 29 points tied, success 6 -> 10 of 10 (docs/tie_by_tie.md).
 preset: fast8

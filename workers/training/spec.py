@@ -63,6 +63,7 @@ class _Ties(BaseModel):
     reach_gravity: bool = False  # the reach also holds the upper body against gravity under PD (τ_g / k_p)
     reach_feedback_per_s: float = Field(default=0.0, ge=0, le=100)  # closed-loop reach: the arms' integral gain [1/s]
     reach_feedback_damping_m: float = Field(default=0.05, gt=0, le=1)  # its least-squares damping [m]
+    reach_feedback_trunk: Literal["twist", "twist_bend"] = "twist"  # the tool arm's extra trunk joints in the loop
     reach_retract_tau_s: float | None = Field(default=None, gt=0)  # the arms' return once every tie is done [s]; unset = reach_tau_s
 
 

@@ -112,9 +112,8 @@ class PatchWork:
     feedback: ReachFeedback | None = None  # the arms' closed-loop reach (None: the skill's reach is open loop)
 
     def __post_init__(self) -> None:
-        if self.feedback is None and self.cfg.reach_feedback_per_s > 0:
-            self.feedback = ReachFeedback(self.cfg.reach_feedback_per_s, self.cfg.reach_feedback_damping_m,
-                                          self.cfg.tool_index)
+        if self.feedback is None:
+            self.feedback = ReachFeedback.from_config(self.cfg)
 
     @property
     def patch(self) -> Patch:

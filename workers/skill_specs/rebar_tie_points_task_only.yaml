@@ -1,0 +1,51 @@
+# Ablation of rebar_tie_points.yaml (issue #15, item 4): the same skill, warm start and samples, task reward
+# only (w_task 1.0: the discriminator's style reward has weight ω^I = 0). Everything else is rebar_tie_points.yaml's.
+# Trained into models/rebar_tie_points/methods/task_only and evaluated beside the shipped GAIL model on the
+# same episodes (docs/tie_by_tie.md).
+name: rebar_tie_points_task_only
+task: tie_area
+height_range: [0.05, 1.55] # work heights sampled per training episode [m]; every tying model here fails at 1.60
+area_half_size: [0.12, 0.12, 0.10]  # the holding hand's box around the current tie point (x toward the worker, y, z) [m]
+work_s: 3.0               # length of the reference's tie phase [s]; its clock holds there while ties remain
+action_mode: residual
+residual_scale: 0.4        # arms [rad per unit action]
+residual_scale_trunk: 0.15
+residual_scale_legs: 0.1
+residual_scale_ankles: 0.05
+start_phase: lower        # episodes start stepped in, at the work position
+end_slack_s: 3.0          # stand this long after the rise (default 1.5 s): with 1.5 s, policies stood up and toppled
+                          # backwards 1-2 s later, mostly after the episode's end (measured at 0.45 m, docs/tie_by_tie.md)
+reward:
+  w_task: 1.0             # ω^T = 1, ω^I = 0: no style reward
+  w_root: 0.1             # small shaping: with 0.25/0.25/0.5 a policy hovering 3-4 cm from the point earned
+  w_hands: 0.1            # 0.52 per step to the time limit, as much as tying and rising (measured, docs/tie_by_tie.md);
+  w_precision: 0.3        # now at most 0.36 per step before the last tie, against w_tie and ω^T after it
+  precision_m: 0.10       # r̂_L = 0.1 at 10 cm: 0.32 at 7 cm, 0.81 at the 3 cm tie tolerance, 0.98 at 1 cm
+                          # (0.06 m left the last 4-7 cm almost without gradient: 0.04 at 7 cm; measured, docs/tie_by_tie.md)
+demonstrations:
+  synthetic: {heights: [0.1, 0.5, 0.8, 1.2, 1.5], per_height: 10, seed: 0}
+  clips: []
+reference: {heights: [0.1, 0.5, 0.8, 1.2, 1.5]}
+demonstrator: {lower_s: 0.5, rise_s: 0.6}   # human timing, as rebar_tie_human (median of 7 real CMU bends)
+# Tool cycles: tying guns under 1 s (MAX RB441T) to 1.6 s (BNT-64) per CPWR Construction Solutions
+# 'Rebar-Tying Tool'; pliers about 6 s (assumption, schedules/README.md: 7.5 s per tie including the move). Training draws 0.8-6 s.
+# Spacing: mats and walls are commonly laid at 0.10-0.30 m bar spacing (assumption); a patch from one
+# stance holds 1-4 points (a row of up to 3, or 2 x 2), the points within reach of the standing worker.
+# The kinematic reference reaches each point: arms and trunk solved by IK (workers/tie_points.py reach_offsets:
+# tool hand on the point, holding hand 8 cm beside it), moved to the next point with a 0.2 s time constant;
+# the learned residual corrects it in the physics. reach_gravity: the offsets also hold the arms, neck and
+# trunk against gravity under PD (tau_g / k_p); without it the arms sag by about the tie tolerance.
+ties: {count: [1, 4], spacing_m: [0.10, 0.20], cycle_s: [0.8, 6.0], reach_tol_m: 0.03, tool_hand: right,
+       vertical_from_m: 1.0, w_tie: 10.0, reach_allow_s: 2.0, reach_reference: true, reach_tau_s: 0.2, reach_gravity: true,
+       reach_feedback_per_s: 8.0, reach_feedback_damping_m: 0.05, reach_feedback_trunk: twist_bend,
+       reach_retract_tau_s: 0.05}
+# reach_feedback_per_s: the arms' closed-loop reach (workers/tie_points.py ReachFeedback): the open-loop IK misses
+# by 1-5 cm once the body leans in the physics; with the loop closed the tool hand comes within 0.1-1.5 cm at
+# 0.1-1.55 m (rebar_tie_human's weights, no training; docs/tie_by_tie.md). Gain 8/s: a 0.125 s time constant.
+# reach_retract_tau_s: the arms come back with a 0.05 s time constant once the last tie is done (reach_tau_s 0.2 s
+# before): on session 8's intermediate checkpoint that cut the falls after the rise at 0.25 / 0.45 m from 1 / 4 to
+# 0 / 2 of 6 episodes (docs/tie_by_tie.md).
+# reach_feedback_trunk twist_bend: at slab heights the tool arm ends straight 2-3 cm short of the point (no joint at
+# a limit, its own step ~0); the trunk's bend and twist then join its step. On session 8's model without training,
+# 10 episodes at 0.10 m: 18 -> 29 of 29 points tied, success 6 -> 10 of 10 (docs/tie_by_tie.md).
+preset: fast8
