@@ -7,7 +7,7 @@ mj_inverse with the contacts off), with the stance foot's (feet's) contact wrenc
 root's six rows need no force (single support: one 6×6 solve; double support: the least-norm split weighted
 by how far the ZMP has moved onto each foot); the PD targets then become q_plan + τ / k_p (position actuators).
 
-Run: python benchmarks/walk_zmp_probe/feedforward.py [step_m] [step_s] [n_steps]
+Run: python benchmarks/walk_zmp_probe/feedforward.py [step_m] [step_s] [n_steps] [pelvis_z]
 Prints, per variant (plain / feed-forward, lead 0 / 1), when the body falls (pelvis below 0.6 m) or None.
 """
 
@@ -114,7 +114,7 @@ def main() -> None:
     n_steps = int(sys.argv[3]) if len(sys.argv) > 3 else 12
     model = load_model()
     idx = BodyIndex.from_model(model)
-    zpel = 0.90
+    zpel = float(sys.argv[4]) if len(sys.argv) > 4 else 0.90
     t, com, zmp, fL, fR = build(step_len=step_len, t_step=t_step, zc=zpel, n_steps=n_steps)
     Q = ik_frames(model, t, com, fL, fR, zpel)
     dt = 4 / 120
