@@ -94,10 +94,14 @@ def _model(venv: VecEnv, preset: Any) -> PPO:
 
 
 def _python_step(fn: Callable[[], Any]) -> Callable[[], Any]:
-    """The env of ``fn`` stepping with its Python reference step (``SkillEnv.step_python``)."""
+    """The env of ``fn`` stepping with its Python reference step (``SkillEnv.step_python``; in tie mode the
+    arms' closed loop in numpy, ``ReachFeedback.apply_python``)."""
     def make() -> Any:
         env = fn()
-        env.step = env.step_python  # same numbers, the per-step Python of before #17
+        if env.unwrapped.cfg.ties is None:
+            env.step = env.step_python  # same numbers, the per-step Python of before #17
+        elif env.unwrapped._feedback is not None:  # tie mode steps in Python; its closed loop was numpy
+            env.unwrapped._feedback.apply = env.unwrapped._feedback.apply_python  # same numbers to rounding
         return env
 
     return make

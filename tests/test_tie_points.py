@@ -436,3 +436,36 @@ def test_reach_feedback_bends_the_trunk_when_the_straight_tool_arm_falls_short(t
     assert err_bent < err_twist - 0.02, (err_bent, err_twist)
     with pytest.raises(ValueError, match="reach_feedback_trunk"):
         TiePointsConfig(reach_feedback_trunk="hips")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("trunk", ["twist", "twist_bend"])
+@pytest.mark.parametrize("tool", [1, 0, -1])
+def test_native_reach_feedback_is_the_numpy_algorithm(tie_env: SkillEnv, trunk: str, tool: int) -> None:
+    """workers._kernel.reach_feedback (ReachFeedback.apply) against apply_python on random poses and targets,
+    hands near and far (joints at their limits), with and without targets."""
+    import mujoco
+
+    from workers.tie_points import ReachFeedback
+
+    env = tie_env
+    m, d = env.model, mujoco.MjData(env.model)
+    rng = np.random.default_rng(3)
+    sites = np.array([env.idx.sites["hand_l"], env.idx.sites["hand_r"]])
+    ranges = env._ranges
+    ref = env._get_reference(0.6)
+    worst = 0.0
+    for trial in range(40):
+        d.qpos[:] = ref.qpos[rng.integers(len(ref.qpos))]
+        d.qpos[7:] = np.clip(d.qpos[7:] + rng.normal(0.0, 0.3, 28), ranges[:, 0], ranges[:, 1])
+        mujoco.mj_fwdPosition(m, d)
+        joints = d.qpos[7:].copy()
+        hands = np.array([d.site_xpos[s] for s in sites])
+        targets = None if trial % 5 == 4 else hands + rng.normal(0.0, 0.05 if trial % 2 else 0.4, (2, 3))
+        a = ReachFeedback(gain=8.0, damping=0.05, tool=tool, trunk=trunk)  # type: ignore[arg-type]
+        b = ReachFeedback(gain=8.0, damping=0.05, tool=tool, trunk=trunk)  # type: ignore[arg-type]
+        a.offset[:] = b.offset[:] = rng.normal(0.0, 0.2, 28)
+        for _ in range(3):
+            ra = a.apply(m, d, sites, env.idx.qvel_joints, targets, joints, ranges, 1 / 30, 0.2)
+            rb = b.apply_python(m, d, sites, env.idx.qvel_joints, targets, joints, ranges, 1 / 30, 0.2)
+            worst = max(worst, float(np.abs(ra - rb).max()), float(np.abs(a.offset - b.offset).max()))
+    assert worst < 1e-12, worst

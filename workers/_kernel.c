@@ -1062,11 +1062,178 @@ done:
     return result;
 }
 
+/* ---------------------------------------------------------------- closed-loop reach (tie by tie) */
+
+/* workers/tie_points.py ReachFeedback.apply, the same algorithm in float64: per arm a damped least-squares
+ * step from the measured hand to its target through the site Jacobian, clamped joints dropped and the step
+ * re-solved (the tool arm with its trunk joints; with `stall` also when the arm's own step leaves more than
+ * half the error), accumulated into `offset` and kept inside the joint ranges. mj_jacSite is called through
+ * its address in the loaded libmujoco (as mj_step in step_batch). The 3x3 systems are solved by Gaussian
+ * elimination with partial pivoting (numpy's LAPACK gesv does the same; the results agree to rounding). */
+
+typedef void (*mj_jac_site_fn)(const mjModel *, const mjData *, mjtNum *, mjtNum *, int);
+
+#define RF_MAXC 8 /* columns of one solve: 5 arm joints + up to 3 trunk joints */
+
+/* x = (S S^T + lam2 I)^-1 err, S (3, n) row-major with row stride RF_MAXC; returns 0 if singular. */
+static int rf_solve3(const double *S, int n, double lam2, const double err[3], double x[3]) {
+    double a[3][4];
+    for (int r = 0; r < 3; r++) {
+        for (int c = 0; c < 3; c++) {
+            double acc = 0.0;
+            for (int k = 0; k < n; k++) acc += S[r * RF_MAXC + k] * S[c * RF_MAXC + k];
+            a[r][c] = acc + (r == c ? lam2 : 0.0);
+        }
+        a[r][3] = err[r];
+    }
+    for (int col = 0; col < 3; col++) {
+        int piv = col;
+        for (int r = col + 1; r < 3; r++)
+            if (fabs(a[r][col]) > fabs(a[piv][col])) piv = r;
+        if (a[piv][col] == 0.0) return 0;
+        if (piv != col)
+            for (int c = 0; c < 4; c++) { double t = a[col][c]; a[col][c] = a[piv][c]; a[piv][c] = t; }
+        for (int r = col + 1; r < 3; r++) {
+            double f = a[r][col] / a[col][col];
+            for (int c = col; c < 4; c++) a[r][c] -= f * a[col][c];
+        }
+    }
+    for (int r = 2; r >= 0; r--) {
+        double acc = a[r][3];
+        for (int c = r + 1; c < 3; c++) acc -= a[r][c] * x[c];
+        x[r] = acc / a[r][r];
+    }
+    return 1;
+}
+
+/* out (n,) = S^T x */
+static void rf_back(const double *S, int n, const double x[3], double *out) {
+    for (int k = 0; k < n; k++) out[k] = S[k] * x[0] + S[RF_MAXC + k] * x[1] + S[2 * RF_MAXC + k] * x[2];
+}
+
+static PyObject *py_reach_feedback(PyObject *self, PyObject *args) {
+    unsigned long long maddr, daddr, jaddr;
+    PyObject *o_sites, *o_qvel, *o_arms, *o_trunk, *o_targets, *o_joints, *o_ranges, *o_off, *o_jac;
+    double gain, damping, dt, tau_s;
+    int tool, stall;
+    if (!PyArg_ParseTuple(args, "KKKOOOOOOOOOddddii", &maddr, &daddr, &jaddr, &o_sites, &o_qvel, &o_arms, &o_trunk,
+                          &o_targets, &o_joints, &o_ranges, &o_off, &o_jac, &gain, &damping, &dt, &tau_s, &tool,
+                          &stall))
+        return NULL;
+    const mjModel *m = (const mjModel *)(uintptr_t)maddr;
+    const mjData *d = (const mjData *)(uintptr_t)daddr;
+    mj_jac_site_fn jac_site = (mj_jac_site_fn)(uintptr_t)jaddr;
+    Py_buffer b_sites = {0}, b_qvel = {0}, b_arms = {0}, b_trunk = {0}, b_tg = {0}, b_j = {0}, b_r = {0}, b_off = {0},
+              b_jac = {0};
+    PyObject *result = NULL;
+    int have_targets = o_targets != Py_None;
+    if (get_buf(o_sites, &b_sites, 'q', 2, 0, "sites") < 0) goto done;
+    if (get_buf(o_qvel, &b_qvel, 'q', NJ, 0, "qvel_joints") < 0) goto done;
+    if (get_buf(o_arms, &b_arms, 'q', 10, 0, "arm_joints") < 0) goto done;
+    if (get_buf(o_trunk, &b_trunk, 'q', 0, 0, "trunk") < 0) goto done;
+    if (have_targets && get_buf(o_targets, &b_tg, 'd', 6, 0, "targets") < 0) goto done;
+    if (get_buf(o_joints, &b_j, 'd', NJ, 0, "joints") < 0) goto done;
+    if (get_buf(o_ranges, &b_r, 'd', 2 * NJ, 0, "ranges") < 0) goto done;
+    if (get_buf(o_off, &b_off, 'd', NJ, 1, "offset") < 0) goto done;
+    if (!m || !d || !jac_site) { PyErr_SetString(PyExc_ValueError, "kernel: reach_feedback needs model, data and mj_jacSite"); goto done; }
+    if (get_buf(o_jac, &b_jac, 'd', 3 * (Py_ssize_t)m->nv, 1, "jac") < 0) goto done;
+    {
+        const int64_t *sites = b_sites.buf, *qv = b_qvel.buf, *arms = b_arms.buf, *trunk = b_trunk.buf;
+        const double *joints = b_j.buf, *ranges = b_r.buf;
+        double *off = b_off.buf, *jac = b_jac.buf;
+        int nt = (int)buf_len(&b_trunk), nv = m->nv;
+        if (nt > RF_MAXC - 5) { PyErr_SetString(PyExc_ValueError, "kernel: reach_feedback takes at most 3 trunk joints"); goto done; }
+        for (int j = 0; j < NJ; j++)
+            if (qv[j] < 0 || qv[j] >= nv) { PyErr_SetString(PyExc_ValueError, "kernel: qvel_joints out of range"); goto done; }
+        for (int k = 0; k < 10; k++)
+            if (arms[k] < 0 || arms[k] >= NJ) { PyErr_SetString(PyExc_ValueError, "kernel: arm_joints out of range"); goto done; }
+        for (int k = 0; k < nt; k++)
+            if (trunk[k] < 0 || trunk[k] >= NJ) { PyErr_SetString(PyExc_ValueError, "kernel: trunk out of range"); goto done; }
+        for (int a = 0; a < 2; a++)
+            if (sites[a] < 0 || sites[a] >= m->nsite) { PyErr_SetString(PyExc_ValueError, "kernel: site out of range"); goto done; }
+        if (!have_targets) {
+            double f = 1.0 - (dt / tau_s < 1.0 ? dt / tau_s : 1.0);
+            for (int j = 0; j < NJ; j++) off[j] *= f;
+        } else {
+            const double *tg = b_tg.buf;
+            double lam2 = damping * damping;
+            for (int arm = 0; arm < 2; arm++) {
+                int site = (int)sites[arm];
+                const int64_t *cols = arms + 5 * arm;
+                jac_site(m, d, jac, NULL, site);
+                double J[3 * RF_MAXC], err[3], x[3], step[5];
+                for (int r = 0; r < 3; r++) {
+                    for (int k = 0; k < 5; k++) J[r * RF_MAXC + k] = jac[r * nv + qv[cols[k]]];
+                    err[r] = tg[3 * arm + r] - d->site_xpos[3 * site + r];
+                }
+                if (!rf_solve3(J, 5, lam2, err, x)) { PyErr_SetString(PyExc_ArithmeticError, "kernel: singular reach system"); goto done; }
+                rf_back(J, 5, x, step);
+                int clamped[5], nclamped = 0;
+                for (int k = 0; k < 5; k++) {
+                    int c = (int)cols[k];
+                    double q = joints[c] + off[c];
+                    clamped[k] = (q <= ranges[2 * c] + 1e-9 && step[k] < 0) || (q >= ranges[2 * c + 1] - 1e-9 && step[k] > 0);
+                    nclamped += clamped[k];
+                }
+                int stalled = 0;
+                if (arm == tool && stall) {
+                    double rr = 0.0, ee = 0.0;
+                    for (int r = 0; r < 3; r++) {
+                        double js = 0.0;
+                        for (int k = 0; k < 5; k++) js += J[r * RF_MAXC + k] * step[k];
+                        double res = err[r] - js;
+                        rr += res * res;
+                        ee += err[r] * err[r];
+                    }
+                    stalled = rr > 0.25 * ee;
+                }
+                if ((nclamped > 0 && nclamped < 5) || stalled) {
+                    double S[3 * RF_MAXC], sol[RF_MAXC];
+                    int n = 0;
+                    for (int k = 0; k < 5; k++)
+                        if (!clamped[k]) { for (int r = 0; r < 3; r++) S[r * RF_MAXC + n] = J[r * RF_MAXC + k]; n++; }
+                    int nfree = n;
+                    if (arm == tool)
+                        for (int t = 0; t < nt; t++) { for (int r = 0; r < 3; r++) S[r * RF_MAXC + n] = jac[r * nv + qv[trunk[t]]]; n++; }
+                    if (!rf_solve3(S, n, lam2, err, x)) { PyErr_SetString(PyExc_ArithmeticError, "kernel: singular reach system"); goto done; }
+                    rf_back(S, n, x, sol);
+                    for (int k = 0, f = 0; k < 5; k++) step[k] = clamped[k] ? 0.0 : sol[f++];
+                    if (arm == tool)
+                        for (int t = 0; t < nt; t++) off[trunk[t]] += gain * dt * sol[nfree + t];
+                }
+                for (int k = 0; k < 5; k++) off[cols[k]] += gain * dt * step[k];
+            }
+            for (int j = 0; j < NJ; j++) {
+                double v = joints[j] + off[j], lo = ranges[2 * j], hi = ranges[2 * j + 1];
+                v = v < lo ? lo : v;
+                v = v > hi ? hi : v;
+                off[j] = v - joints[j];
+            }
+        }
+    }
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    if (b_sites.obj) PyBuffer_Release(&b_sites);
+    if (b_qvel.obj) PyBuffer_Release(&b_qvel);
+    if (b_arms.obj) PyBuffer_Release(&b_arms);
+    if (b_trunk.obj) PyBuffer_Release(&b_trunk);
+    if (b_tg.obj) PyBuffer_Release(&b_tg);
+    if (b_j.obj) PyBuffer_Release(&b_j);
+    if (b_r.obj) PyBuffer_Release(&b_r);
+    if (b_off.obj) PyBuffer_Release(&b_off);
+    if (b_jac.obj) PyBuffer_Release(&b_jac);
+    return result;
+}
+
 static PyMethodDef module_methods[] = {
     {"features", py_features, METH_VARARGS,
      "features(xpos, xmat, qpos, qvel, site_xpos, roots, qpos_idx, qvel_idx, ee_idx, targets|None, out)."},
     {"step_batch", py_step_batch, METH_VARARGS,
      "step_batch(steps, sims, mj_step, substeps, actions, obs, rewards, terminated, truncated, n_threads) -> infos."},
+    {"reach_feedback", py_reach_feedback, METH_VARARGS,
+     "reach_feedback(model, data, mj_jacSite, sites, qvel_joints, arm_joints, trunk, targets|None, joints, ranges, "
+     "offset, jac, gain, damping, dt, tau_s, tool, stall): ReachFeedback.apply's offset update, in place."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "workers._kernel", "Native world step kernel.", -1, module_methods};

@@ -22,6 +22,7 @@ from typing import Literal
 import mujoco
 import numpy as np
 
+from workers import kernel
 from workers.body import JOINT_NAMES, NUM_JOINTS, BodyIndex
 from workers.tasks import TaskRewardConfig
 
@@ -242,6 +243,8 @@ BEND_JOINT = JOINT_NAMES.index("abdomen_y")  # the trunk's forward bend (the too
 #: is at a range end; "twist_bend" takes the twist and the forward bend then, and also when the arm's own step
 #: leaves more than half the error (a straight arm at its reach: no joint is at a limit, the step is ~0).
 TRUNK_JOINTS: dict[str, tuple[int, ...]] = {"twist": (TWIST_JOINT,), "twist_bend": (TWIST_JOINT, BEND_JOINT)}
+_ARM_COLS = np.array(ARM_JOINTS, dtype=np.int64).reshape(-1)  # the kernel's (left, right) arm joints, flat
+_TRUNK_COLS = {k: np.array(v, dtype=np.int64) for k, v in TRUNK_JOINTS.items()}
 
 
 def hand_targets(point: np.ndarray, yaw: float, tool: int) -> np.ndarray:
@@ -305,7 +308,24 @@ class ReachFeedback:
 
         ``targets`` (2, 3): the hands' world targets (None: no target, the offset decays); ``qvel_joints``
         the body's hinge dof addresses (28,), ``hand_sites`` its (hand_l, hand_r) site ids, ``ranges`` (28, 2).
+        Runs in the native kernel (``workers._kernel.reach_feedback``); :meth:`apply_python` is the same
+        algorithm in numpy (the kernel's test oracle).
         """
+        if self._jac is None or self._jac.shape[1] != model.nv:
+            self._jac = np.zeros((3, model.nv))
+        kernel.reach_feedback(
+            model._address, data._address, kernel.mujoco_function("mj_jacSite"),
+            np.ascontiguousarray(hand_sites, dtype=np.int64), np.ascontiguousarray(qvel_joints, dtype=np.int64),
+            _ARM_COLS, _TRUNK_COLS[self.trunk], None if targets is None else np.ascontiguousarray(targets, dtype=np.float64),
+            np.ascontiguousarray(joints, dtype=np.float64), np.ascontiguousarray(ranges, dtype=np.float64), self.offset,
+            self._jac, float(self.gain), float(self.damping), float(dt), float(tau_s), int(self.tool),
+            int(self.trunk == "twist_bend"))
+        return joints + self.offset
+
+    def apply_python(self, model: mujoco.MjModel, data: mujoco.MjData, hand_sites: np.ndarray,
+                     qvel_joints: np.ndarray, targets: np.ndarray | None, joints: np.ndarray, ranges: np.ndarray,
+                     dt: float, tau_s: float) -> np.ndarray:
+        """:meth:`apply` in numpy, operation for operation (the native kernel's oracle in the tests)."""
         off = self.offset
         if targets is None:
             off *= 1.0 - min(1.0, dt / tau_s)

@@ -16,14 +16,10 @@ C code, and envs share no mutable state. Envs must be :class:`workers.skill_env.
 
 from __future__ import annotations
 
-import ctypes
-import functools
-import os
 from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 from stable_baselines3.common.vec_env import DummyVecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
@@ -32,24 +28,13 @@ from workers import kernel
 from workers.errors import ConfigError
 
 
-@functools.cache
 def mj_step_address() -> int:
     """Address of ``mj_step`` in the libmujoco the ``mujoco`` package loaded (checked against the headers
     ``workers._kernel`` was built with)."""
-    if mujoco.mj_version() != kernel.MJ_HEADER_VERSION:
-        raise ConfigError(
-            f"workers._kernel was built with MuJoCo headers {kernel.MJ_HEADER_VERSION}, the loaded library is "
-            f"{mujoco.mj_version()}; fix: rebuild with `pip install -e .` against the installed mujoco"
-        )
-    base = os.path.dirname(mujoco.__file__)
-    names = [n for n in os.listdir(base) if n.startswith("libmujoco")]
-    if not names:
-        raise ConfigError(f"no libmujoco in {base}; fix: use vec_env 'dummy' or 'threaded'")
-    lib = ctypes.CDLL(os.path.join(base, sorted(names)[0]))  # already loaded: the same handle
-    addr = ctypes.cast(lib.mj_step, ctypes.c_void_p).value
-    if not addr:
-        raise ConfigError(f"mj_step not found in {names[0]}; fix: use vec_env 'dummy' or 'threaded'")
-    return int(addr)
+    try:
+        return kernel.mujoco_function("mj_step")
+    except ConfigError as err:
+        raise ConfigError(f"{err} (or use vec_env 'dummy' or 'threaded')") from None
 
 
 class BatchedVecEnv(DummyVecEnv):
