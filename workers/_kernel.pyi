@@ -50,3 +50,23 @@ def step_batch(
     truncated: np.ndarray,
     n_threads: int,
 ) -> list[dict[str, Any]]: ...
+def reach_feedback(
+    model: int,
+    data: int,
+    mj_jac_site: int,
+    sites: np.ndarray,
+    qvel_joints: np.ndarray,
+    arm_joints: np.ndarray,
+    trunk: np.ndarray,
+    targets: np.ndarray | None,
+    joints: np.ndarray,
+    ranges: np.ndarray,
+    offset: np.ndarray,
+    jac: np.ndarray,
+    gain: float,
+    damping: float,
+    dt: float,
+    tau_s: float,
+    tool: int,
+    stall: int,
+) -> None: ...

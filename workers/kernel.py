@@ -60,7 +60,10 @@ def mujoco_function(name: str) -> int:
     if not names:
         raise ConfigError(f"no libmujoco in {base}; fix: reinstall the mujoco package")
     lib = ctypes.CDLL(os.path.join(base, sorted(names)[0]))  # already loaded: the same handle
-    addr = ctypes.cast(getattr(lib, name, None), ctypes.c_void_p).value if hasattr(lib, name) else None
+    try:
+        addr = ctypes.cast(getattr(lib, name), ctypes.c_void_p).value
+    except AttributeError:
+        addr = None
     if not addr:
         raise ConfigError(f"{name} not found in {names[0]}; fix: reinstall the mujoco package")
     return int(addr)
