@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from workers.body import NUM_JOINTS, joint_ranges
+from workers.body import JOINT_NAMES, NUM_JOINTS, joint_ranges
 from workers.errors import ConfigError
 from workers.locomotion import command as cmd
 from workers.locomotion.command import COMMAND_DIM, CommandConfig, CommandState
@@ -24,6 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FIXTURES = Path(__file__).parent / "fixtures"
 TRAIN_CLIPS = sorted((ROOT / "models/walk/demos/train").glob("*.npz"))
 SPEC = ROOT / "workers/skill_specs/walk.yaml"
+JOINT_HL, JOINT_HR = JOINT_NAMES.index("hip_flex_l"), JOINT_NAMES.index("hip_flex_r")
 
 
 def _turns(points: np.ndarray) -> list[float]:
@@ -129,7 +130,9 @@ def test_walk_spec_loads_through_the_training_spec_loader() -> None:
     from workers.training.spec import load_skill_spec
 
     spec = load_skill_spec(SPEC)
-    assert spec.task == "walk" and spec.env.command.reference == "mocap_cycle"
+    assert spec.task == "walk" and spec.env.command.reference == "planned_cycle"
+    c = spec.env.command
+    assert c.stride_m == pytest.approx(2 * c.planned_step_m) and c.speed_mps == pytest.approx(c.planned_step_m / c.planned_step_s)
     assert spec.clip_paths and spec.held_out_paths
     assert not set(spec.clip_paths) & set(spec.held_out_paths)
 
@@ -295,3 +298,57 @@ def test_pose_term_rewards_tracking_the_reference() -> None:
     far = walk_reward_terms(0.0, 0.0, 0.0, math.inf, 1.0, 0.0, cfg, pose_rms=0.25)["pose"]
     assert near == pytest.approx(0.75 * 0.2) and far == pytest.approx(near / math.e)
     assert "pose" not in walk_reward_terms(0.0, 0.0, 0.0, math.inf, 1.0, 0.0, WalkRewardConfig())
+
+
+@pytest.fixture(scope="module")
+def planned():
+    from workers.locomotion.planned import planned_cycle
+
+    return planned_cycle()
+
+
+def test_planned_cycle_fits_its_plan_and_its_start_states(planned) -> None:
+    from workers.locomotion.planned import PlannedGaitConfig, planned_frames
+
+    cycle, starts = planned
+    cfg = PlannedGaitConfig()
+    assert cycle.period_s == pytest.approx(2 * cfg.step_s, abs=1 / 30) and cycle.speed_mps == pytest.approx(0.6)
+    assert cycle.stand is not None and cycle.stand.shape == (NUM_JOINTS,)
+    assert len(starts) == 30 * 2 * cfg.step_s * cfg.cycles and np.all((starts.phase >= 0) & (starts.phase < 2 * math.pi))
+    # The Fourier cycle reproduces the plan's PD targets one control frame ahead of each start state.
+    plan, q, _, targets = planned_frames(cfg)
+    k0 = int(round((plan.t_init + cfg.first_cycle_step * cfg.step_s) * 30))
+    np.testing.assert_allclose(starts.qpos, q[k0:k0 + len(starts)])
+    fitted = np.array([cycle.joints(ph) for ph in starts.phase])
+    err = np.abs(fitted - targets[k0 + 1:k0 + 1 + len(starts)])
+    assert float(np.median(err)) < 0.01 and float(err.max()) < 0.15
+    # Left-hip-passes-right convention: in the body states the hips' difference rises through zero at phase 0.
+    diff = starts.qpos[:, 7 + JOINT_HL] - starts.qpos[:, 7 + JOINT_HR]
+    before, after = starts.phase > 2 * math.pi - 0.3, starts.phase < 0.3
+    assert before.any() and after.any() and np.all(diff[before] < 0) and np.all(diff[after] > 0)
+
+
+def test_planned_cycle_stands_longer_than_the_mocap_cycle_with_zero_residual(planned) -> None:
+    """The reason for the planned reference (models/walk/NOTES.md): on a straight course from mid-walk states,
+    zero residual, the planned cycle walks several times longer before the fall than the CMU-fitted one."""
+    from workers.locomotion.rsi import start_states
+    from workers.training import _load_clips
+
+    cycle, starts = planned
+    clips = [c for c in _load_clips(ROOT / "models/walk/demos/train")]
+    course = Course(np.array([[0.0, 0.0], [12.0, 0.0]]), 0.0)
+    lasted = {}
+    for name, cyc, st, speed in (("planned", cycle, starts, 0.6), ("mocap", fit_cycle(clips), start_states(clips), 1.3)):
+        env = WalkEnv(WalkEnvConfig(command=CommandConfig(speed_mps=speed, stride_m=cyc.stride_m,
+                                                          reference="planned_cycle" if name == "planned" else "mocap_cycle"),
+                                    time_slack_s=20.0), cyc, st)
+        t = []
+        for seed in range(3):
+            env.reset(seed=seed, options={"course": course, "rsi": True})
+            done, info = False, {}
+            while not done:
+                _, _, te, tr, info = env.step(np.zeros(NUM_JOINTS))
+                done = te or tr
+            t.append(info["t"])
+        lasted[name] = float(np.mean(t))
+    assert lasted["planned"] > 2.0 * lasted["mocap"], lasted

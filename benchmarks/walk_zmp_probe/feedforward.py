@@ -21,59 +21,8 @@ import numpy as np
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
 from plan import BodyIndex, build, ik_frames, load_model, settle  # noqa: E402
 
-
-def finite_velocities(model: mujoco.MjModel, Q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Central-difference qvel and qacc (n, nv) of the qpos frames ``Q`` (n, nq) taken every ``dt`` [s]."""
-    n = len(Q)
-    V = np.zeros((n, model.nv))
-    for i in range(n):
-        a, b = max(i - 1, 0), min(i + 1, n - 1)
-        if a == b:
-            continue
-        mujoco.mj_differentiatePos(model, V[i], dt * (b - a), Q[a], Q[b])
-    A = np.gradient(V, dt, axis=0)
-    return V, A
-
-
-def support_weights(fz_l: float, fz_r: float, zmp: np.ndarray, pl: np.ndarray, pr: np.ndarray) -> tuple[float, float]:
-    """Share of the load on (left, right) from the plan: a swinging foot (lifted) carries none; in double
-    support the ZMP's position between the feet splits it."""
-    if fz_l > 1e-6:
-        return 0.0, 1.0
-    if fz_r > 1e-6:
-        return 1.0, 0.0
-    d = pr - pl
-    s = float(np.clip(np.dot(zmp - pl, d) / max(np.dot(d, d), 1e-9), 0.0, 1.0))
-    return 1.0 - s, s
-
-
-def feedforward_torques(model: mujoco.MjModel, idx: BodyIndex, q: np.ndarray, v: np.ndarray, a: np.ndarray,
-                        w_l: float, w_r: float, data: mujoco.MjData) -> np.ndarray:
-    """Hinge torques (28,) that realise (q, v, a) with the feet carrying the root's wrench."""
-    data.qpos[:] = q
-    data.qvel[:] = v
-    data.qacc[:] = a
-    mujoco.mj_inverse(model, data)
-    tau = data.qfrc_inverse.copy()  # M a + c - passive, contacts disabled in the model
-    jac = []
-    wts = []
-    for name, w in (("foot_l", w_l), ("foot_r", w_r)):
-        if w <= 1e-3:
-            continue
-        jp = np.zeros((3, model.nv))
-        jr = np.zeros((3, model.nv))
-        mujoco.mj_jacSite(model, data, jp, jr, idx.sites[name])
-        jac.append(np.vstack([jp, jr]))
-        wts.append(w)
-    J = np.vstack(jac)  # (6k, nv)
-    r0 = idx.qvel_root
-    Jr = J[:, r0:r0 + 6]  # (6k, 6)
-    # Weighted least norm: minimise Σ |w_i|² / share_i subject to Jr^T w = tau_root.
-    Winv = np.diag(np.repeat(np.array(wts), 6))
-    lam = np.linalg.solve(Jr.T @ Winv @ Jr + 1e-9 * np.eye(6), tau[r0:r0 + 6])
-    wrench = Winv @ Jr @ lam
-    tau = tau - J.T @ wrench
-    return tau[idx.qvel_joints]
+from workers.locomotion.planned import feedforward_torques, support_shares  # noqa: E402
+from workers.locomotion.planned import frame_velocities as finite_velocities  # noqa: E402
 
 
 def feedforward_offsets(model, idx, t, com, zmp, fL, fR, zpel, Q=None):
@@ -89,8 +38,8 @@ def feedforward_offsets(model, idx, t, com, zmp, fL, fR, zpel, Q=None):
     out = np.empty((len(Q), len(idx.ctrl)))
     for i in range(len(Q)):
         j = 4 * i
-        wl, wr = support_weights(fL[j, 2], fR[j, 2], zmp[j], fL[j, :2], fR[j, :2])
-        tau = feedforward_torques(id_model, idx, Q[i], V[i], A[i], wl, wr, id_data)
+        shares = support_shares(fL[j, 2], fR[j, 2], zmp[j], fL[j, :2], fR[j, :2])
+        tau = feedforward_torques(id_model, id_data, idx, Q[i], V[i], A[i], shares)
         out[i] = np.clip(tau, lo, hi) / kp
     return out
 
@@ -129,8 +78,8 @@ def main() -> None:
     peak = 0.0
     for i in range(len(Q)):
         j = 4 * i
-        wl, wr = support_weights(fL[j, 2], fR[j, 2], zmp[j], fL[j, :2], fR[j, :2])
-        tau = feedforward_torques(id_model, idx, Q[i], V[i], A[i], wl, wr, id_data)
+        shares = support_shares(fL[j, 2], fR[j, 2], zmp[j], fL[j, :2], fR[j, :2])
+        tau = feedforward_torques(id_model, id_data, idx, Q[i], V[i], A[i], shares)
         peak = max(peak, float(np.max(np.abs(tau) / hi)))
         ff[i] = plain[i] + np.clip(tau, lo, hi) / kp
     print(f"{len(Q)} frames, peak feed-forward torque {peak:.2f} of the actuator limit")

@@ -26,8 +26,15 @@ class WalkAdapter(TrainingAdapter):
 
         self.spec = spec
         self.clips = [c for p in spec.clip_paths for c in _load_clips(p)]
-        self.cycle = fit_cycle(self.clips)
-        self.starts = start_states(self.clips)
+        command = spec.env.command
+        if command.reference == "planned_cycle":  # the reference and its start states from the planned walk
+            from workers.locomotion.planned import PlannedGaitConfig, planned_cycle
+
+            self.cycle, self.starts = planned_cycle(PlannedGaitConfig(
+                step_m=command.planned_step_m, step_s=command.planned_step_s, pelvis_z=command.planned_pelvis_z))
+        else:
+            self.cycle = fit_cycle(self.clips)
+            self.starts = start_states(self.clips)
 
     @property
     def feature_slice(self) -> slice:
@@ -93,6 +100,7 @@ class WalkAdapter(TrainingAdapter):
         """The fitted gait cycle (the residual policy's kinematic reference) as ``gait_cycle.npz``."""
         from workers.atomic import save_npz
 
+        extra = {} if self.cycle.stand is None else {"stand": self.cycle.stand}
         save_npz(out / "gait_cycle.npz", coeffs=self.cycle.coeffs,
-                 period_s=np.array(self.cycle.period_s), speed_mps=np.array(self.cycle.speed_mps))
+                 period_s=np.array(self.cycle.period_s), speed_mps=np.array(self.cycle.speed_mps), **extra)
         return ["gait_cycle.npz"]

@@ -49,7 +49,10 @@ class CommandConfig:
     lookahead_m: float = 0.6  # carrot point this far ahead of the projection [m]
     window_m: float = 1.5  # forward search window of the path projection [m]
     max_waypoint_m: float = 5.0  # waypoint vectors longer than this are scaled down to it [m]
-    reference: str = "procedural"  # kinematic reference: "procedural" gait or "mocap_cycle" (fitted to the clips)
+    reference: str = "procedural"  # "procedural" gait, "mocap_cycle" (fitted to the clips) or "planned_cycle"
+    planned_step_m: float = 0.3  # planned_cycle: step length of the planned walk [m] (workers.locomotion.planned)
+    planned_step_s: float = 0.5  # planned_cycle: duration of one step [s]
+    planned_pelvis_z: float = 0.90  # planned_cycle: pelvis height [m]
     gait: GaitConfig = GaitConfig()  # the procedural gait (hip, knee, arm amplitudes)
 
 
@@ -146,12 +149,16 @@ def features(st: CommandState, xy: np.ndarray, yaw: float, cfg: CommandConfig) -
 
 def reference_joints(st: CommandState, cfg: CommandConfig, cycle: GaitCycle | None = None) -> np.ndarray:
     """Kinematic reference joints (NUM_JOINTS,) [rad]: the gait at ``st.phase`` (the procedural gait, or
-    ``cycle`` when ``cfg.reference`` is "mocap_cycle"), scaled by the reference speed (zero: standing)."""
+    ``cycle`` when ``cfg.reference`` is "mocap_cycle" or "planned_cycle"), blended toward standing (zeros,
+    or the cycle's ``stand`` targets) by the reference speed."""
     alpha = min(1.0, st.v_ref / cfg.speed_mps)
-    if cfg.reference == "mocap_cycle":
+    if cfg.reference in ("mocap_cycle", "planned_cycle"):
         if cycle is None:
-            raise ConfigError("command.reference is 'mocap_cycle' but no gait cycle was given; fit one with "
-                              "workers.locomotion.cycle.fit_cycle(clips) or use reference 'procedural'")
+            raise ConfigError(f"command.reference is {cfg.reference!r} but no gait cycle was given; fit one with "
+                              "workers.locomotion.cycle.fit_cycle(clips) or workers.locomotion.planned.planned_cycle(), "
+                              "or use reference 'procedural'")
+        if cycle.stand is not None:
+            return cycle.stand + alpha * (cycle.joints(st.phase) - cycle.stand)
         return alpha * cycle.joints(st.phase)
     q, _ = gait_joints(st.phase / (2.0 * math.pi) * cfg.gait.stride_m, cfg.gait)
     return alpha * q

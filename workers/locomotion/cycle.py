@@ -5,7 +5,8 @@ left hip passes the right one moving forward (``hip_flex_l - hip_flex_r`` crosse
 the opposite crossing. Each clip frame gets a phase by linear interpolation between its upward
 crossings (extrapolated with the median period at the ends); then each joint is least-squares fitted as
 ``a0 + Σ_k (a_k cos kφ + b_k sin kφ)``. The fit is the residual policy's kinematic reference when the
-spec asks for ``reference: mocap_cycle``.
+spec asks for ``reference: mocap_cycle``; :mod:`workers.locomotion.planned` fits the same form to a
+dynamically planned walk (``reference: planned_cycle``).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ class GaitCycle:
     coeffs: np.ndarray  # (1 + 2·harmonics, NUM_JOINTS): a0, then (cos k, sin k) pairs [rad]
     period_s: float  # median cycle duration of the fitted clips [s]
     speed_mps: float  # median planar root speed of the fitted clips [m/s]
+    stand: np.ndarray | None = None  # (NUM_JOINTS,) targets the reference blends from at low speed; None = zeros
 
     @property
     def harmonics(self) -> int:

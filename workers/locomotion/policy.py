@@ -68,7 +68,8 @@ class WalkSkill:
             training = json.loads((folder / "training.json").read_text())
             env_config = env_config_from_dict(training["env"])
             with np.load(folder / "gait_cycle.npz", allow_pickle=False) as z:
-                cycle = GaitCycle(z["coeffs"], float(z["period_s"]), float(z["speed_mps"]))
+                cycle = GaitCycle(z["coeffs"], float(z["period_s"]), float(z["speed_mps"]),
+                                  z["stand"] if "stand" in z.files else None)
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ModelFileError(f"{folder}: training.json or gait_cycle.npz unreadable ({type(exc).__name__}: "
                                  f"{exc}); re-train the walk or restore the folder") from exc

@@ -33,13 +33,21 @@ class _Course(BaseModel):
     start_heading_deg: float = Field(default=180.0, ge=0, le=180)
 
 
+class _Planned(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    step_m: float = Field(default=0.3, gt=0, le=0.8)
+    step_s: float = Field(default=0.5, ge=0.2, le=1.5)
+    pelvis_z: float = Field(default=0.90, ge=0.7, le=1.0)
+
+
 class _Command(BaseModel):
     model_config = ConfigDict(extra="forbid")
     speed_mps: float = Field(default=1.3, gt=0, le=2.5)
     accel_mps2: float = Field(default=1.2, gt=0)
     decel_mps2: float = Field(default=0.8, gt=0)
     stride_m: float = Field(default=1.3, gt=0)
-    reference: Literal["procedural", "mocap_cycle"] = "procedural"
+    reference: Literal["procedural", "mocap_cycle", "planned_cycle"] = "procedural"
+    planned: _Planned = _Planned()  # planned_cycle: the planned walk (workers.locomotion.planned)
 
 
 class _Reward(BaseModel):
@@ -137,7 +145,8 @@ def walk_env_config(s: _WalkSpec) -> WalkEnvConfig:
                             start_heading_range=math.radians(s.course.start_heading_deg)),
         command=CommandConfig(speed_mps=s.command.speed_mps, accel_mps2=s.command.accel_mps2,
                               decel_mps2=s.command.decel_mps2, stride_m=s.command.stride_m,
-                              reference=s.command.reference),
+                              reference=s.command.reference, planned_step_m=s.command.planned.step_m,
+                              planned_step_s=s.command.planned.step_s, planned_pelvis_z=s.command.planned.pelvis_z),
         reward=WalkRewardConfig(w_task=s.reward.w_task, w_velocity=s.reward.w_velocity,
                                 w_heading=s.reward.w_heading, w_lateral=s.reward.w_lateral,
                                 w_goal=s.reward.w_goal, w_upright=s.reward.w_upright, w_pose=s.reward.w_pose),

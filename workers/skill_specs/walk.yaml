@@ -1,7 +1,13 @@
 # Learned walking: follow the next one or two path waypoints (body heading frame), stop at the goal.
-# Residual PD targets on the phase-driven procedural gait (workers/locomotion/command.py), task reward
-# (velocity toward the path's carrot point, heading, lateral deviation, standing still at the goal)
-# plus the discriminator's imitation reward on motion features of real CMU walking.
+# Residual PD targets on a dynamically planned gait cycle (workers/locomotion/planned.py: ZMP preview control,
+# whole-body IK, an inverse-dynamics feed-forward on the PD targets; session 9), task reward (velocity toward the
+# path's carrot point, heading, lateral deviation, standing still at the goal, upright pelvis, tracking the
+# planned reference) plus the discriminator's imitation reward on motion features of real CMU walking.
+# Why this reference (models/walk/NOTES.md): with zero residual the CMU-fitted cycle falls after 0.9-1.5 s and
+# three training runs (0.8-3 M samples, with and without root assistance) never walked unassisted; the planned
+# cycle of 0.3 m / 0.5 s steps, looped open loop, walks 4-5 m in 8-9 s, and in this env on a straight 12 m
+# course it stands 3.8-8.1 s (6 episodes). Its speed (0.6 m/s) is below the bar's 0.9-1.5 m/s: the first goal is
+# a walk that does not fall; faster planned cycles fall sooner open loop (0.35 m steps: 2.8-3.2 s).
 #
 # Demonstration clips, imported with
 #   site-abs import-bvh FILE.bvh --map cmu --skill walk --out models/walk/demos/{train,held_out}/NAME.npz
@@ -9,19 +15,14 @@
 # was created with funding from NSF EIA-0196217. (BVH conversion: B. Hahne / cmuconvert.)
 name: walk
 task: walk
-action_mode: residual      # residual on the procedural gait (DReCon-like); absolute = AMP-like targets
-residual: {arms: 0.3, trunk: 0.2, legs: 0.35, ankles: 0.3}   # [rad per unit action]
+action_mode: residual      # residual on the planned cycle
+residual: {arms: 0.2, trunk: 0.15, legs: 0.25, ankles: 0.2}   # [rad per unit action]; smaller than on the
+                           # kinematic cycles (0.3/0.2/0.35/0.3): the reference already walks
 course: {length_m: [2.0, 12.0], waypoints: [1, 4], max_turn_deg: 180, start_heading_deg: 180}
-command: {speed_mps: 1.3, accel_mps2: 1.2, decel_mps2: 0.8, stride_m: 1.4, reference: mocap_cycle}  # stride of the fitted cycle
-reward: {w_task: 0.75, w_velocity: 0.45, w_heading: 0.2, w_lateral: 0.2, w_goal: 0.15, w_upright: 0.15, w_pose: 0.1}
-# Training-only root assistance (workers/locomotion/assist.py): a hand on the pelvis (an upright torque and a
-# pull along the path), penalised in the reward and absent from every evaluation. Adaptive schedule: one
-# strength for the run's envs, lowered by 0.05 whenever the last 48 assisted episodes fell at most 20 % of
-# the time, raised by 0.05 when they fell at least half of the time; the torque fades first (strength
-# 1 -> 0.5), then the pull (0.5 -> 0). A fifth of the episodes run without any assistance from the start.
-# Why (card): the linear 1 -> 0 fade of the first run walked while assisted and fell on every course
-# once the strength passed ~0.2; without assistance 800 k samples did not lengthen the episodes.
-assist: {schedule: adaptive, window: 48, lower_at: 0.2, raise_at: 0.5, step: 0.05, free_share: 0.2, w_penalty: 0.5}
+command: {speed_mps: 0.6, accel_mps2: 1.2, decel_mps2: 0.8, stride_m: 0.6, reference: planned_cycle,
+          planned: {step_m: 0.3, step_s: 0.5, pelvis_z: 0.90}}   # stride = two planned steps
+reward: {w_task: 0.8, w_velocity: 0.45, w_heading: 0.2, w_lateral: 0.2, w_goal: 0.15, w_upright: 0.15, w_pose: 0.1}
+# No root assistance: the runs that had it (NOTES) walked only while it held them.
 demonstrations:
   clips: [../../models/walk/demos/train]        # relative to this file
   held_out: [../../models/walk/demos/held_out]  # never used for training: style is measured on them
