@@ -429,7 +429,7 @@ def test_reach_feedback_bends_the_trunk_when_the_straight_tool_arm_falls_short(t
 
     near, err = servo(1.3, np.array([0.02, -0.02, -0.02]), "twist_bend")  # a bent arm, in its reach: arms only
     assert err < 1e-3 and near.offset[BEND_JOINT] == 0.0 and near.offset[TWIST_JOINT] == 0.0
-    low = np.array([0.25, 0.0, -0.3])  # at a slab, forward and down beyond the arm's reach
+    low = np.array([0.15, 0.0, -0.15])  # at a slab, forward and down beyond the arm's reach
     bent, err_bent = servo(0.3, low, "twist_bend")
     twist, err_twist = servo(0.3, low, "twist")
     assert twist.offset[BEND_JOINT] == 0.0 and bent.offset[BEND_JOINT] > 0.05  # bent forward (positive = flexion)

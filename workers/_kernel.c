@@ -1066,8 +1066,8 @@ done:
 
 /* workers/tie_points.py ReachFeedback.apply, the same algorithm in float64: per arm a damped least-squares
  * step from the measured hand to its target through the site Jacobian, clamped joints dropped and the step
- * re-solved (the tool arm with its trunk joints; with `stall` also when the arm's own step leaves more than
- * half the error), accumulated into `offset` and kept inside the joint ranges. mj_jacSite is called through
+ * re-solved (the tool arm with its trunk joints; with `stall` > 0 also when the arm's own step leaves more than
+ * half the error while the hand is within `stall` metres of its target), accumulated into `offset` and kept inside the joint ranges. mj_jacSite is called through
  * its address in the loaded libmujoco (as mj_step in step_batch). The 3x3 systems are solved by Gaussian
  * elimination with partial pivoting (numpy's LAPACK gesv does the same; the results agree to rounding). */
 
@@ -1114,9 +1114,9 @@ static void rf_back(const double *S, int n, const double x[3], double *out) {
 static PyObject *py_reach_feedback(PyObject *self, PyObject *args) {
     unsigned long long maddr, daddr, jaddr;
     PyObject *o_sites, *o_qvel, *o_arms, *o_trunk, *o_targets, *o_joints, *o_ranges, *o_off, *o_jac;
-    double gain, damping, dt, tau_s;
-    int tool, stall;
-    if (!PyArg_ParseTuple(args, "KKKOOOOOOOOOddddii", &maddr, &daddr, &jaddr, &o_sites, &o_qvel, &o_arms, &o_trunk,
+    double gain, damping, dt, tau_s, stall;
+    int tool;
+    if (!PyArg_ParseTuple(args, "KKKOOOOOOOOOddddid", &maddr, &daddr, &jaddr, &o_sites, &o_qvel, &o_arms, &o_trunk,
                           &o_targets, &o_joints, &o_ranges, &o_off, &o_jac, &gain, &damping, &dt, &tau_s, &tool,
                           &stall))
         return NULL;
@@ -1176,7 +1176,7 @@ static PyObject *py_reach_feedback(PyObject *self, PyObject *args) {
                     nclamped += clamped[k];
                 }
                 int stalled = 0;
-                if (arm == tool && stall) {
+                if (arm == tool && stall > 0.0) {
                     double rr = 0.0, ee = 0.0;
                     for (int r = 0; r < 3; r++) {
                         double js = 0.0;
@@ -1185,7 +1185,7 @@ static PyObject *py_reach_feedback(PyObject *self, PyObject *args) {
                         rr += res * res;
                         ee += err[r] * err[r];
                     }
-                    stalled = rr > 0.25 * ee;
+                    stalled = rr > 0.25 * ee && ee < stall * stall;
                 }
                 if ((nclamped > 0 && nclamped < 5) || stalled) {
                     double S[3 * RF_MAXC], sol[RF_MAXC];
@@ -1233,7 +1233,7 @@ static PyMethodDef module_methods[] = {
      "step_batch(steps, sims, mj_step, substeps, actions, obs, rewards, terminated, truncated, n_threads) -> infos."},
     {"reach_feedback", py_reach_feedback, METH_VARARGS,
      "reach_feedback(model, data, mj_jacSite, sites, qvel_joints, arm_joints, trunk, targets|None, joints, ranges, "
-     "offset, jac, gain, damping, dt, tau_s, tool, stall): ReachFeedback.apply's offset update, in place."},
+     "offset, jac, gain, damping, dt, tau_s, tool, stall_m): ReachFeedback.apply's offset update, in place."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "workers._kernel", "Native world step kernel.", -1, module_methods};

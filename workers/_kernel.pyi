@@ -68,5 +68,5 @@ def reach_feedback(
     dt: float,
     tau_s: float,
     tool: int,
-    stall: int,
+    stall_m: float,
 ) -> None: ...

@@ -241,8 +241,13 @@ TWIST_JOINT = JOINT_NAMES.index("abdomen_z")  # the trunk's twist, the tool arm'
 BEND_JOINT = JOINT_NAMES.index("abdomen_y")  # the trunk's forward bend (the tool arm's reach at slab heights)
 #: The tool arm's extra trunk joints in the closed loop: "twist" (session 8) takes the twist when an arm joint
 #: is at a range end; "twist_bend" takes the twist and the forward bend then, and also when the arm's own step
-#: leaves more than half the error (a straight arm at its reach: no joint is at a limit, the step is ~0).
+#: leaves more than half the error while the hand is within :data:`STALL_WITHIN_M` of its target (a straight
+#: arm at the end of its reach: no joint is at a limit, the step is ~0).
 TRUNK_JOINTS: dict[str, tuple[int, ...]] = {"twist": (TWIST_JOINT,), "twist_bend": (TWIST_JOINT, BEND_JOINT)}
+#: The trunk joins a stalled tool arm only for the last centimetres: ungated, it swung the trunk (bend -0.3,
+#: twist 0.2 rad) during the long first reach of a patch and stalled ties in the site for up to 15 s
+#: (session 9, `schedules/physics_tie_by_tie.yaml`); gated at 5 cm the slab points are still reached.
+STALL_WITHIN_M = 0.05
 _ARM_COLS = np.array(ARM_JOINTS, dtype=np.int64).reshape(-1)  # the kernel's (left, right) arm joints, flat
 _TRUNK_COLS = {k: np.array(v, dtype=np.int64) for k, v in TRUNK_JOINTS.items()}
 
@@ -319,7 +324,7 @@ class ReachFeedback:
             _ARM_COLS, _TRUNK_COLS[self.trunk], None if targets is None else np.ascontiguousarray(targets, dtype=np.float64),
             np.ascontiguousarray(joints, dtype=np.float64), np.ascontiguousarray(ranges, dtype=np.float64), self.offset,
             self._jac, float(self.gain), float(self.damping), float(dt), float(tau_s), int(self.tool),
-            int(self.trunk == "twist_bend"))
+            STALL_WITHIN_M if self.trunk == "twist_bend" else 0.0)
         return joints + self.offset
 
     def apply_python(self, model: mujoco.MjModel, data: mujoco.MjData, hand_sites: np.ndarray,
@@ -349,7 +354,8 @@ class ReachFeedback:
             stalled = False
             if arm == self.tool and self.trunk == "twist_bend":
                 resid = err - jac @ step
-                stalled = float(resid @ resid) > 0.25 * float(err @ err)
+                e2 = float(err @ err)
+                stalled = float(resid @ resid) > 0.25 * e2 and e2 < STALL_WITHIN_M * STALL_WITHIN_M
             if (clamped.any() and not clamped.all()) or stalled:
                 free = ~clamped
                 sub = jac[:, free]
