@@ -62,4 +62,6 @@ ties:
   reach_gravity: true
   reach_feedback_per_s: 8.0
   reach_feedback_damping_m: 0.05
+  reach_feedback_trunk: twist_bend
+  reach_retract_tau_s: 0.05
 preset: fast8

@@ -48,6 +48,7 @@ ties: {count: [1, 4], spacing_m: [0.10, 0.20], cycle_s: [0.8, 6.0], reach_tol_m:
 # before): on session 8's intermediate checkpoint that cut the falls after the rise at 0.25 / 0.45 m from 1 / 4 to
 # 0 / 2 of 6 episodes (docs/tie_by_tie.md).
 # reach_feedback_trunk twist_bend: at slab heights the tool arm ends straight 2-3 cm short of the point (no joint at
-# a limit, its own step ~0); the trunk's bend and twist then join its step. On session 8's model without training,
-# 10 episodes at 0.10 m: 18 -> 29 of 29 points tied, success 6 -> 10 of 10 (docs/tie_by_tie.md).
+# a limit, its own step ~0); the trunk's bend and twist then join its step, within the last 5 cm of the target
+# (workers/tie_points.py STALL_WITHIN_M). On session 8's model without training, 10 episodes at 0.10 m: 18 -> 29
+# of 29 points tied, success 6 -> 10 of 10 ungated; gated 25 of 29, and no 15 s site stalls (docs/tie_by_tie.md).
 preset: fast8
