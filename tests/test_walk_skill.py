@@ -300,6 +300,20 @@ def test_pose_term_rewards_tracking_the_reference() -> None:
     assert "pose" not in walk_reward_terms(0.0, 0.0, 0.0, math.inf, 1.0, 0.0, WalkRewardConfig())
 
 
+def test_gated_composition_pays_little_for_standing_still_mid_path() -> None:
+    from workers.locomotion.reward import WalkRewardConfig, walk_reward_terms
+
+    def total(cfg: WalkRewardConfig, v_err: float) -> float:
+        return sum(walk_reward_terms(v_err, 0.0, 0.0, math.inf, 0.6 - v_err, 0.0, cfg, pose_rms=0.0).values())
+
+    summed = WalkRewardConfig(w_upright=0.15, w_pose=0.1)
+    gated = WalkRewardConfig(w_upright=0.15, w_pose=0.1, composition="gated")
+    assert total(gated, 0.0) == pytest.approx(total(summed, 0.0))  # walking as commanded: the same reward
+    # Standing still while 0.6 m/s is commanded: the sum keeps heading, lateral, upright and pose.
+    assert total(summed, 0.6) > 0.6 * total(summed, 0.0)
+    assert total(gated, 0.6) < 0.1 * total(gated, 0.0)
+
+
 @pytest.fixture(scope="module")
 def planned():
     from workers.locomotion.planned import planned_cycle

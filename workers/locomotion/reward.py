@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 
 @dataclass(frozen=True)
@@ -27,6 +28,11 @@ class WalkRewardConfig:
     still_sigma: float = 0.3  # speed at which the goal kernel is e^-1 [m/s]
     w_pose: float = 0.0  # share for tracking the reference joints (DeepMimic's pose term, dense guidance)
     pose_sigma: float = 0.25  # RMS joint error at which the pose kernel is e^-1 [rad]
+    # "sum": the terms add (a body standing still on the path keeps heading, lateral, upright and pose:
+    # ~2/3 of the walking reward, and session 9's run learned to stand, models/walk/NOTES.md run 3);
+    # "gated": heading, lateral, upright and pose are scaled by the velocity kernel, so they pay only
+    # while the body moves as commanded (standing mid-path earns ~5 % of walking).
+    composition: Literal["sum", "gated"] = "sum"
 
     @property
     def w_imitation(self) -> float:
@@ -44,13 +50,15 @@ def walk_reward_terms(v_err: float, heading_err: float, lateral: float, goal_dis
     """
     w = cfg.w_task
     at_goal = goal_dist < cfg.goal_m
+    k_v = math.exp(-((v_err / cfg.velocity_sigma) ** 2))
+    g = w * (k_v if cfg.composition == "gated" else 1.0)
     out = {
-        "velocity": w * cfg.w_velocity * math.exp(-((v_err / cfg.velocity_sigma) ** 2)),
-        "heading": w * cfg.w_heading * math.exp(-((heading_err / cfg.heading_sigma) ** 2)),
-        "lateral": w * cfg.w_lateral * math.exp(-((lateral / cfg.lateral_sigma) ** 2)),
+        "velocity": w * cfg.w_velocity * k_v,
+        "heading": g * cfg.w_heading * math.exp(-((heading_err / cfg.heading_sigma) ** 2)),
+        "lateral": g * cfg.w_lateral * math.exp(-((lateral / cfg.lateral_sigma) ** 2)),
         "goal": w * cfg.w_goal * (math.exp(-((speed / cfg.still_sigma) ** 2)) if at_goal else 0.0),
-        "upright": w * cfg.w_upright * math.exp(-((tilt / cfg.upright_sigma) ** 2)),
+        "upright": g * cfg.w_upright * math.exp(-((tilt / cfg.upright_sigma) ** 2)),
     }
     if cfg.w_pose > 0.0:
-        out["pose"] = w * cfg.w_pose * math.exp(-((pose_rms / cfg.pose_sigma) ** 2))
+        out["pose"] = g * cfg.w_pose * math.exp(-((pose_rms / cfg.pose_sigma) ** 2))
     return out

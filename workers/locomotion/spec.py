@@ -59,6 +59,7 @@ class _Reward(BaseModel):
     w_goal: float = Field(default=0.15, ge=0)
     w_upright: float = Field(default=0.0, ge=0)
     w_pose: float = Field(default=0.0, ge=0)
+    composition: Literal["sum", "gated"] = "sum"
 
 
 class _Assist(BaseModel):
@@ -149,7 +150,8 @@ def walk_env_config(s: _WalkSpec) -> WalkEnvConfig:
                               planned_step_s=s.command.planned.step_s, planned_pelvis_z=s.command.planned.pelvis_z),
         reward=WalkRewardConfig(w_task=s.reward.w_task, w_velocity=s.reward.w_velocity,
                                 w_heading=s.reward.w_heading, w_lateral=s.reward.w_lateral,
-                                w_goal=s.reward.w_goal, w_upright=s.reward.w_upright, w_pose=s.reward.w_pose),
+                                w_goal=s.reward.w_goal, w_upright=s.reward.w_upright, w_pose=s.reward.w_pose,
+                                composition=s.reward.composition),
     )
 
 

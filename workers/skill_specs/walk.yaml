@@ -21,7 +21,9 @@ residual: {arms: 0.2, trunk: 0.15, legs: 0.25, ankles: 0.2}   # [rad per unit ac
 course: {length_m: [2.0, 12.0], waypoints: [1, 4], max_turn_deg: 180, start_heading_deg: 180}
 command: {speed_mps: 0.6, accel_mps2: 1.2, decel_mps2: 0.8, stride_m: 0.6, reference: planned_cycle,
           planned: {step_m: 0.3, step_s: 0.5, pelvis_z: 0.90}}   # stride = two planned steps
-reward: {w_task: 0.8, w_velocity: 0.45, w_heading: 0.2, w_lateral: 0.2, w_goal: 0.15, w_upright: 0.15, w_pose: 0.1}
+reward: {w_task: 0.8, w_velocity: 0.45, w_heading: 0.2, w_lateral: 0.2, w_goal: 0.15, w_upright: 0.15, w_pose: 0.1,
+         composition: gated}   # heading, lateral, upright, pose pay only while moving as commanded (run 3
+                               # with "sum" learned to stand still: models/walk/NOTES.md)
 # No root assistance: the runs that had it (NOTES) walked only while it held them.
 demonstrations:
   clips: [../../models/walk/demos/train]        # relative to this file
