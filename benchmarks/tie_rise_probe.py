@@ -1,0 +1,53 @@
+"""Does a slower reference rise stop a tie-by-tie model's fall after the rise? Same weights, reference rebuilt.
+
+    python benchmarks/tie_rise_probe.py MODEL HEIGHTS RISE_S [--episodes 6] [--lower-s 0.5]
+
+Rebuilds MODEL's reference from the demonstrator's canonical clips at the spec's reference heights with the
+given lowering and rise times, keeps MODEL's policy and env, and rolls ``--episodes`` deterministic episodes
+(seeds 200, 201, ...) per height. Prints successes and falls per height. Session 10 (models/
+rebar_tie_points_rise08/NOTES.md): `models/rebar_tie_points 0.4 0.6` 0 of 6; `... 0.3,0.4,0.5 0.85` 18 of 18.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import torch
+
+from workers.motion.demonstrator import DemoConfig
+from workers.motion.demonstrator.generate import canonical_clip
+from workers.motion.reference import ReferenceLibrary
+from workers.skill_env import SkillEnv
+from workers.skills.loader import Skill
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("model")
+    ap.add_argument("heights", help="comma-separated work heights [m]")
+    ap.add_argument("rise_s", type=float)
+    ap.add_argument("--lower-s", type=float, default=0.5)
+    ap.add_argument("--episodes", type=int, default=6)
+    a = ap.parse_args(argv)
+    torch.set_num_threads(1)
+    sk = Skill.load(a.model)
+    ref_heights = [float(c.meta.work_height) for c in sk.library.clips]
+    lib = ReferenceLibrary([canonical_clip(h, DemoConfig(lower_s=a.lower_s, rise_s=a.rise_s)) for h in ref_heights])
+    env = SkillEnv(lib, sk.env_config)
+    for h in (float(x) for x in a.heights.split(",")):
+        ok = fell = 0
+        for k in range(a.episodes):
+            obs, _ = env.reset(seed=200 + k, options={"height": h, "rsi": False})
+            done, info = False, {}
+            while not done:
+                obs, _, term, trunc, info = env.step(sk.act(obs[None])[0])
+                done = term or trunc
+            ok += bool(info.get("is_success"))
+            fell += bool(info["fallen"])
+        print(f"rise {a.rise_s} s, lower {a.lower_s} s, height {h:.2f} m: success {ok}/{a.episodes}, "
+              f"falls {fell}/{a.episodes}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

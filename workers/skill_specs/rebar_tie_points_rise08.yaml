@@ -1,0 +1,64 @@
+# Variant of rebar_tie_points.yaml (session 10, issue #15): the same skill, warm start and samples, with the
+# reference's rise from the tie posture over 0.8 s instead of the real bends' 0.6 s. Everything else is
+# rebar_tie_points.yaml's. Measured (models/rebar_tie_points/NOTES.md, session 10): seeds 0 and 1 finish 0.97 of
+# the grid episodes (the shipped model 0.81) and fall in 1-3 % (19 %), but seed 0 falls while tying at 1.5 m in
+# the site world (formwork of schedules/physics_tie_by_tie.yaml; calibration at 1.55 m 6 of 16), so it is not
+# shipped yet.
+# Tie by tie (issue #15, item 2): rebar_tie_human's body, timing and demonstrations, with the work area's
+# individual tie points reached one after another by the tool hand (workers/tie_points.py). A tie advances
+# only while the tool (right) hand is within 3 cm of the point and the holding (left) hand is inside the
+# work-area box around it; it is done after the tool's cycle time. See docs/tie_by_tie.md.
+name: rebar_tie_points_rise08
+task: tie_area
+height_range: [0.05, 1.55] # work heights sampled per training episode [m]; every tying model here fails at 1.60
+area_half_size: [0.12, 0.12, 0.10]  # the holding hand's box around the current tie point (x toward the worker, y, z) [m]
+work_s: 3.0               # length of the reference's tie phase [s]; its clock holds there while ties remain
+action_mode: residual
+residual_scale: 0.4        # arms [rad per unit action]
+residual_scale_trunk: 0.15
+residual_scale_legs: 0.1
+residual_scale_ankles: 0.05
+start_phase: lower        # episodes start stepped in, at the work position
+end_slack_s: 3.0          # stand this long after the rise (default 1.5 s): with 1.5 s, policies stood up and toppled
+                          # backwards 1-2 s later, mostly after the episode's end (measured at 0.45 m, docs/tie_by_tie.md)
+reward:
+  w_task: 0.8             # ω^I = 0.2: the demonstrations hold both hands at the area centre, so a strong style
+                          # reward pulls the reach back (measured with 0.5: the tool hand settled 4-5 cm off
+                          # points the reference alone reached within 1 cm; docs/tie_by_tie.md)
+  w_root: 0.1             # small shaping: with 0.25/0.25/0.5 a policy hovering 3-4 cm from the point earned
+  w_hands: 0.1            # 0.52 per step to the time limit, as much as tying and rising (measured, docs/tie_by_tie.md);
+  w_precision: 0.3        # now at most 0.36 per step before the last tie, against w_tie and ω^T after it
+  precision_m: 0.10       # r̂_L = 0.1 at 10 cm: 0.32 at 7 cm, 0.81 at the 3 cm tie tolerance, 0.98 at 1 cm
+                          # (0.06 m left the last 4-7 cm almost without gradient: 0.04 at 7 cm; measured, docs/tie_by_tie.md)
+demonstrations:
+  synthetic: {heights: [0.1, 0.5, 0.8, 1.2, 1.5], per_height: 10, seed: 0}
+  clips: []
+reference: {heights: [0.1, 0.5, 0.8, 1.2, 1.5]}
+demonstrator: {lower_s: 0.5, rise_s: 0.8}   # lowering at human timing (median of 7 real CMU bends: 0.5 s); the rise
+    # 0.8 s against the bends' 0.6 s: with 0.6 s the body stood up from the mid-height squat (0.25-0.55 m) with
+    # its centre of mass moving back and toppled within a second (session 9: 0.00-0.50 success there); the
+    # session-9 weights with a 0.8 s reference rise stood 54 of 54 episodes at 0.05-1.55 m, 0.75 s 16 of 18 at
+    # 0.3-0.5 m (models/rebar_tie_points/NOTES.md)
+# Tool cycles: tying guns under 1 s (MAX RB441T) to 1.6 s (BNT-64) per CPWR Construction Solutions
+# 'Rebar-Tying Tool'; pliers about 6 s (assumption, schedules/README.md: 7.5 s per tie including the move). Training draws 0.8-6 s.
+# Spacing: mats and walls are commonly laid at 0.10-0.30 m bar spacing (assumption); a patch from one
+# stance holds 1-4 points (a row of up to 3, or 2 x 2), the points within reach of the standing worker.
+# The kinematic reference reaches each point: arms and trunk solved by IK (workers/tie_points.py reach_offsets:
+# tool hand on the point, holding hand 8 cm beside it), moved to the next point with a 0.2 s time constant;
+# the learned residual corrects it in the physics. reach_gravity: the offsets also hold the arms, neck and
+# trunk against gravity under PD (tau_g / k_p); without it the arms sag by about the tie tolerance.
+ties: {count: [1, 4], spacing_m: [0.10, 0.20], cycle_s: [0.8, 6.0], reach_tol_m: 0.03, tool_hand: right,
+       vertical_from_m: 1.0, w_tie: 10.0, reach_allow_s: 2.0, reach_reference: true, reach_tau_s: 0.2, reach_gravity: true,
+       reach_feedback_per_s: 8.0, reach_feedback_damping_m: 0.05, reach_feedback_trunk: twist_bend,
+       reach_retract_tau_s: 0.05}
+# reach_feedback_per_s: the arms' closed-loop reach (workers/tie_points.py ReachFeedback): the open-loop IK misses
+# by 1-5 cm once the body leans in the physics; with the loop closed the tool hand comes within 0.1-1.5 cm at
+# 0.1-1.55 m (rebar_tie_human's weights, no training; docs/tie_by_tie.md). Gain 8/s: a 0.125 s time constant.
+# reach_retract_tau_s: the arms come back with a 0.05 s time constant once the last tie is done (reach_tau_s 0.2 s
+# before): on session 8's intermediate checkpoint that cut the falls after the rise at 0.25 / 0.45 m from 1 / 4 to
+# 0 / 2 of 6 episodes (docs/tie_by_tie.md).
+# reach_feedback_trunk twist_bend: at slab heights the tool arm ends straight 2-3 cm short of the point (no joint at
+# a limit, its own step ~0); the trunk's bend and twist then join its step, within the last 5 cm of the target
+# (workers/tie_points.py STALL_WITHIN_M). On session 8's model without training, 10 episodes at 0.10 m: 18 -> 29
+# of 29 points tied, success 6 -> 10 of 10 ungated; gated 25 of 29, and no 15 s site stalls (docs/tie_by_tie.md).
+preset: fast8
