@@ -4,8 +4,9 @@
 
 Rebuilds MODEL's reference from the demonstrator's canonical clips at the spec's reference heights with the
 given lowering and rise times, keeps MODEL's policy and env, and rolls ``--episodes`` deterministic episodes
-(seeds 200, 201, ...) per height. Prints successes and falls per height. Session 10 (models/
-rebar_tie_points_rise08/NOTES.md): `models/rebar_tie_points 0.4 0.6` 0 of 6; `... 0.3,0.4,0.5 0.85` 18 of 18.
+(seeds 200, 201, ...) per height. Prints successes and falls per height. Session 10 on session 9's weights
+(models/rebar_tie_points at commit f1259fb; models/rebar_tie_points/NOTES.md): `0.4 0.6` 0 of 6 episodes;
+`0.3,0.4,0.5 0.85` 18 of 18; `0.05,0.1,0.2,0.25,0.55,0.6,0.9,1.2,1.55 0.8` 54 of 54.
 """
 
 from __future__ import annotations

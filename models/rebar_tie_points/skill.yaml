@@ -41,7 +41,7 @@ reference:
   - 1.5
 demonstrator:
   lower_s: 0.5
-  rise_s: 0.6
+  rise_s: 0.8
 ties:
   count:
   - 1

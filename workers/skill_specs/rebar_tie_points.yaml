@@ -28,7 +28,11 @@ demonstrations:
   synthetic: {heights: [0.1, 0.5, 0.8, 1.2, 1.5], per_height: 10, seed: 0}
   clips: []
 reference: {heights: [0.1, 0.5, 0.8, 1.2, 1.5]}
-demonstrator: {lower_s: 0.5, rise_s: 0.6}   # human timing, as rebar_tie_human (median of 7 real CMU bends)
+demonstrator: {lower_s: 0.5, rise_s: 0.8}   # lowering at human timing (median of 7 real CMU bends: 0.5 s); the rise
+    # 0.8 s against the bends' 0.6 s since session 10: with 0.6 s the body stood up from the mid-height squat
+    # (0.25-0.55 m) with its centre of mass moving back and toppled within a second (session 9's model: 0.00-0.50
+    # success there); its weights with a 0.8 s reference rise stood 54 of 54 episodes at 0.05-1.55 m, 0.75 s 16 of
+    # 18 at 0.3-0.5 m (benchmarks/tie_rise_probe.py; models/rebar_tie_points/NOTES.md)
 # Tool cycles: tying guns under 1 s (MAX RB441T) to 1.6 s (BNT-64) per CPWR Construction Solutions
 # 'Rebar-Tying Tool'; pliers about 6 s (assumption, schedules/README.md: 7.5 s per tie including the move). Training draws 0.8-6 s.
 # Spacing: mats and walls are commonly laid at 0.10-0.30 m bar spacing (assumption); a patch from one

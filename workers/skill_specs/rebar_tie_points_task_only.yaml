@@ -26,7 +26,7 @@ demonstrations:
   synthetic: {heights: [0.1, 0.5, 0.8, 1.2, 1.5], per_height: 10, seed: 0}
   clips: []
 reference: {heights: [0.1, 0.5, 0.8, 1.2, 1.5]}
-demonstrator: {lower_s: 0.5, rise_s: 0.6}   # human timing, as rebar_tie_human (median of 7 real CMU bends)
+demonstrator: {lower_s: 0.5, rise_s: 0.8}   # as rebar_tie_points.yaml (session 10: 0.8 s rise; session 9's task-only run had 0.6 s)
 # Tool cycles: tying guns under 1 s (MAX RB441T) to 1.6 s (BNT-64) per CPWR Construction Solutions
 # 'Rebar-Tying Tool'; pliers about 6 s (assumption, schedules/README.md: 7.5 s per tie including the move). Training draws 0.8-6 s.
 # Spacing: mats and walls are commonly laid at 0.10-0.30 m bar spacing (assumption); a patch from one
