@@ -35,7 +35,7 @@ import scipy.linalg as sla
 from workers.body import JOINT_NAMES, NUM_JOINTS, BodyIndex, load_model
 from workers.locomotion.cycle import GaitCycle, basis
 from workers.locomotion.rsi import StartStates
-from workers.motion.ik import ComTask, IKConfig, IKSolver, OrientationTask, PointTask, PostureTask
+from workers.motion import ComTask, IKConfig, IKSolver, OrientationTask, PointTask, PostureTask
 
 G = 9.81
 _HL, _HR = JOINT_NAMES.index("hip_flex_l"), JOINT_NAMES.index("hip_flex_r")
