@@ -135,6 +135,7 @@ def test_walk_spec_loads_through_the_training_spec_loader() -> None:
     assert c.stride_m == pytest.approx(2 * c.planned_step_m) and c.speed_mps == pytest.approx(c.planned_step_m / c.planned_step_s)
     assert spec.clip_paths and spec.held_out_paths
     assert not set(spec.clip_paths) & set(spec.held_out_paths)
+    assert spec.env.reward.composition == "gated" and spec.env.reward.velocity_sigma == pytest.approx(0.35)
 
 
 def test_walk_spec_errors_name_the_field(tmp_path: Path) -> None:
@@ -147,6 +148,11 @@ def test_walk_spec_errors_name_the_field(tmp_path: Path) -> None:
     bad = tmp_path / "walk.yaml"
     bad.write_text(yaml.safe_dump(raw))
     with pytest.raises(ConfigError, match="course.max_turn_deg"):
+        load_skill_spec(bad)
+    raw = yaml.safe_load(SPEC.read_text())
+    raw["reward"]["velocity_sigma"] = 0.0
+    bad.write_text(yaml.safe_dump(raw))
+    with pytest.raises(ConfigError, match="reward.velocity_sigma"):
         load_skill_spec(bad)
 
 

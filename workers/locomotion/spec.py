@@ -60,6 +60,7 @@ class _Reward(BaseModel):
     w_upright: float = Field(default=0.0, ge=0)
     w_pose: float = Field(default=0.0, ge=0)
     composition: Literal["sum", "gated"] = "sum"
+    velocity_sigma: float = Field(default=0.35, gt=0, le=2)  # velocity error at which its kernel is e^-1 [m/s]
 
 
 class _Assist(BaseModel):
@@ -151,7 +152,7 @@ def walk_env_config(s: _WalkSpec) -> WalkEnvConfig:
         reward=WalkRewardConfig(w_task=s.reward.w_task, w_velocity=s.reward.w_velocity,
                                 w_heading=s.reward.w_heading, w_lateral=s.reward.w_lateral,
                                 w_goal=s.reward.w_goal, w_upright=s.reward.w_upright, w_pose=s.reward.w_pose,
-                                composition=s.reward.composition),
+                                composition=s.reward.composition, velocity_sigma=s.reward.velocity_sigma),
     )
 
 
