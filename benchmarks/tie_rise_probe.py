@@ -19,6 +19,7 @@ from workers.motion.demonstrator import DemoConfig
 from workers.motion.demonstrator.generate import canonical_clip
 from workers.motion.reference import ReferenceLibrary
 from workers.skill_env import SkillEnv
+from workers.skills.evaluate import run_episode
 from workers.skills.loader import Skill
 
 
@@ -36,15 +37,8 @@ def main(argv: list[str] | None = None) -> int:
     lib = ReferenceLibrary([canonical_clip(h, DemoConfig(lower_s=a.lower_s, rise_s=a.rise_s)) for h in ref_heights])
     env = SkillEnv(lib, sk.env_config)
     for h in (float(x) for x in a.heights.split(",")):
-        ok = fell = 0
-        for k in range(a.episodes):
-            obs, _ = env.reset(seed=200 + k, options={"height": h, "rsi": False})
-            done, info = False, {}
-            while not done:
-                obs, _, term, trunc, info = env.step(sk.act(obs[None])[0])
-                done = term or trunc
-            ok += bool(info.get("is_success"))
-            fell += bool(info["fallen"])
+        runs = [run_episode(env, sk.act, h, 200 + k) for k in range(a.episodes)]
+        ok, fell = sum(r.success for r in runs), sum(r.fell for r in runs)
         print(f"rise {a.rise_s} s, lower {a.lower_s} s, height {h:.2f} m: success {ok}/{a.episodes}, "
               f"falls {fell}/{a.episodes}", flush=True)
     return 0

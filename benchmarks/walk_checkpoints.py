@@ -19,32 +19,17 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from workers.locomotion import WalkSkill
 from workers.locomotion.course import random_course
 from workers.locomotion.walk_env import WalkEnv
 
 SEED0 = 7_000_000
 
 
-def _policy(ckpt: Path):
-    from workers.training.checkpoint import load_tensors
-
-    state = load_tensors(ckpt / "policy.safetensors")
-    names = sorted(k for k in state if k.startswith("mlp_extractor.policy_net.") and k.endswith(".weight"))
-    layers = [(state[k], state[k[:-6] + "bias"]) for k in names] + [(state["action_net.weight"], state["action_net.bias"])]
-    norm = load_tensors(ckpt / "obs_norm.safetensors")
-    mean = norm["mean"].double().numpy()
-    std = np.sqrt(norm["var"].double().numpy() + 1e-8)
-
-    @torch.no_grad()
-    def act(obs: np.ndarray) -> np.ndarray:
-        x = torch.as_tensor(np.clip((obs - mean) / std, -10, 10), dtype=torch.float32)
-        for k, (w, b) in enumerate(layers):
-            x = torch.nn.functional.linear(x, w, b)
-            if k + 1 < len(layers):
-                x = torch.tanh(x)
-        return np.clip(x.numpy().astype(np.float64), -1.0, 1.0)
-
-    return act
+def _policy(ckpt: Path, env: WalkEnv, cycle) -> WalkSkill:
+    """The checkpoint's actor as a WalkSkill (its ``act`` is the executor's deterministic forward pass)."""
+    layers, mean, std = WalkSkill.load_actor(ckpt)
+    return WalkSkill(ckpt, layers, mean, std, env.cfg, cycle)
 
 
 def rollout(env: WalkEnv, act, courses: int) -> dict[str, float]:
@@ -94,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         pick.append(ckpts[-1])
     print(f"{'policy':>16s} {'reached':>8s} {'falls':>6s} {'survival_s':>11s} {'max_s':>6s} {'progress':>9s} {'speed':>6s}")
     rows = ([("zero residual", lambda o: np.zeros((len(o), 28)))] if a.zero else []) + \
-        [(p.name.replace("step_", "").lstrip("0") or "0", _policy(p)) for p in pick]
+        [(p.name.replace("step_", "").lstrip("0") or "0", _policy(p, env, adapter.cycle).act) for p in pick]
     for name, act in rows:
         r = rollout(env, lambda o, act=act: act(o[None])[0], a.courses)
         print(f"{name:>16s} {r['reached']:8.2f} {r['falls']:6.2f} {r['survival_s']:11.2f} {r['survival_max_s']:6.1f} "

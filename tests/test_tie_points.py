@@ -351,23 +351,17 @@ def test_closed_loop_reach_holds_the_tool_hand_closer_in_the_physics(reference_l
 def test_reach_feedback_twists_the_trunk_only_when_the_tool_arm_is_at_its_limits(tie_env: SkillEnv) -> None:
     import mujoco
 
-    from workers.tie_points import TWIST_JOINT, ReachFeedback, hand_targets
+    from workers.tie_points import TWIST_JOINT, ReachFeedback
 
     env = tie_env
     m, d = env.model, mujoco.MjData(env.model)
     ref = env._get_reference(1.3)
     hold = ref.qpos[ref.index(ref.tie_interval[0])].copy()
     sites = np.array([env.idx.sites["hand_l"], env.idx.sites["hand_r"]])
-    joints, ranges, dt = hold[7:].copy(), env._ranges, 1 / 30
 
     def servo(goal: np.ndarray, tool: int = 1) -> tuple[ReachFeedback, float]:
         fb = ReachFeedback(gain=8.0, damping=0.05, tool=tool)  # tool -1: neither arm takes the twist
-        d.qpos[:] = hold
-        mujoco.mj_fwdPosition(m, d)
-        for _ in range(150):
-            d.qpos[7:] = fb.apply(m, d, sites, env.idx.qvel_joints, hand_targets(goal, 0.0, 1), joints, ranges, dt, 0.2)
-            mujoco.mj_fwdPosition(m, d)
-        return fb, float(np.linalg.norm(d.site_xpos[sites[1]] - goal))
+        return fb, _servo_tool_hand(env, d, fb, hold, goal)
 
     d.qpos[:] = hold
     mujoco.mj_fwdPosition(m, d)
@@ -379,6 +373,25 @@ def test_reach_feedback_twists_the_trunk_only_when_the_tool_arm_is_at_its_limits
     arms_only, err_arms = servo(across, tool=-1)
     assert arms_only.offset[TWIST_JOINT] == 0.0 and far.offset[TWIST_JOINT] != 0.0
     assert err_far < err_arms - 0.02  # the trunk turned to bring the tool hand closer
+
+
+def _servo_tool_hand(env: SkillEnv, d, fb, hold: np.ndarray, goal: np.ndarray, steps: int = 150) -> float:
+    """Run ``fb`` kinematically (no dynamics) from the pose ``hold`` toward the right (tool) hand at ``goal``
+    for ``steps`` control steps of 1/30 s; the tool hand's remaining distance to the goal [m]."""
+    import mujoco
+
+    from workers.tie_points import hand_targets
+
+    m = env.model
+    sites = np.array([env.idx.sites["hand_l"], env.idx.sites["hand_r"]])
+    joints = hold[7:].copy()
+    d.qpos[:] = hold
+    mujoco.mj_fwdPosition(m, d)
+    for _ in range(steps):
+        d.qpos[7:] = fb.apply(m, d, sites, env.idx.qvel_joints, hand_targets(goal, 0.0, 1), joints, env._ranges,
+                              1 / 30, 0.2)
+        mujoco.mj_fwdPosition(m, d)
+    return float(np.linalg.norm(d.site_xpos[sites[1]] - goal))
 
 
 def test_reach_retracts_with_its_own_time_constant_once_every_tie_is_done() -> None:
@@ -405,27 +418,20 @@ def test_reach_retracts_with_its_own_time_constant_once_every_tie_is_done() -> N
 def test_reach_feedback_bends_the_trunk_when_the_straight_tool_arm_falls_short(tie_env: SkillEnv) -> None:
     import mujoco
 
-    from workers.tie_points import BEND_JOINT, TWIST_JOINT, ReachFeedback, hand_targets
+    from workers.tie_points import BEND_JOINT, TWIST_JOINT, ReachFeedback
 
     env = tie_env
     m, d = env.model, mujoco.MjData(env.model)
     sites = np.array([env.idx.sites["hand_l"], env.idx.sites["hand_r"]])
-    ranges, dt = env._ranges, 1 / 30
 
     def servo(height: float, move: np.ndarray, trunk: str) -> tuple[ReachFeedback, float]:
         ref = env._get_reference(height)
         hold = ref.qpos[ref.index(ref.tie_interval[0])].copy()
-        joints = hold[7:].copy()
         d.qpos[:] = hold
         mujoco.mj_fwdPosition(m, d)
         goal = d.site_xpos[sites[1]] + move
         fb = ReachFeedback(gain=8.0, damping=0.05, tool=1, trunk=trunk)  # type: ignore[arg-type]
-        d.qpos[:] = hold
-        mujoco.mj_fwdPosition(m, d)
-        for _ in range(150):
-            d.qpos[7:] = fb.apply(m, d, sites, env.idx.qvel_joints, hand_targets(goal, 0.0, 1), joints, ranges, dt, 0.2)
-            mujoco.mj_fwdPosition(m, d)
-        return fb, float(np.linalg.norm(d.site_xpos[sites[1]] - goal))
+        return fb, _servo_tool_hand(env, d, fb, hold, goal)
 
     near, err = servo(1.3, np.array([0.02, -0.02, -0.02]), "twist_bend")  # a bent arm, in its reach: arms only
     assert err < 1e-3 and near.offset[BEND_JOINT] == 0.0 and near.offset[TWIST_JOINT] == 0.0

@@ -73,6 +73,13 @@ class WalkSkill:
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ModelFileError(f"{folder}: training.json or gait_cycle.npz unreadable ({type(exc).__name__}: "
                                  f"{exc}); re-train the walk or restore the folder") from exc
+        layers, mean, std = WalkSkill.load_actor(folder)
+        return WalkSkill(folder, layers, mean, std, env_config, cycle, training)
+
+    @staticmethod
+    def load_actor(folder: Path) -> tuple[list[tuple[torch.Tensor, torch.Tensor]], np.ndarray, np.ndarray]:
+        """The actor's (weight, bias) layers and the observation normaliser's mean and std from ``folder``'s
+        ``policy.safetensors`` and ``obs_norm.safetensors`` (a model folder or a training checkpoint)."""
         state = load_tensors(folder / "policy.safetensors")
         names = sorted(k for k in state if k.startswith("mlp_extractor.policy_net.") and k.endswith(".weight"))
         layers = [(state[k], state[k[:-6] + "bias"]) for k in names]
@@ -83,7 +90,7 @@ class WalkSkill:
         norm = load_tensors(folder / "obs_norm.safetensors")
         mean = norm["mean"].double().numpy()
         std = np.sqrt(norm["var"].double().numpy() + 1e-8)
-        return WalkSkill(folder, layers, mean, std, env_config, cycle, training)
+        return layers, mean, std
 
     @torch.no_grad()
     def act(self, obs: np.ndarray) -> np.ndarray:
