@@ -35,7 +35,7 @@ def _policy(ckpt: Path, env: WalkEnv, cycle) -> WalkSkill:
 def rollout(env: WalkEnv, act, courses: int) -> dict[str, float]:
     t, prog, reached, fell, speed = [], [], [], [], []
     for k in range(courses):
-        course = random_course(np.random.default_rng(SEED0 + k), env.cfg.course)
+        course = random_course(np.random.default_rng(SEED0 + k), env.cfg.course.evaluation())
         obs, _ = env.reset(seed=SEED0 + k, options={"course": course, "rsi": False})
         done, info = False, {}
         while not done:

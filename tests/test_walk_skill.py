@@ -372,3 +372,52 @@ def test_planned_cycle_stands_longer_than_the_mocap_cycle_with_zero_residual(pla
             t.append(info["t"])
         lasted[name] = float(np.mean(t))
     assert lasted["planned"] > 2.0 * lasted["mocap"], lasted
+
+
+def test_path_speed_target_is_not_slowed_by_facing_away() -> None:
+    """The reference slows while the body faces away from the path; the path's own speed does not, so a
+    policy cannot lower its velocity target by keeping its back to the path (run 4, models/walk/NOTES.md)."""
+    cfg = CommandConfig(speed_mps=0.6)
+    pts = np.array([[0.0, 0.0], [8.0, 0.0]])
+    facing, away = CommandState.start(pts), CommandState.start(pts)
+    for k in range(60):
+        x = 0.01 * k
+        cmd.advance(facing, np.array([x, 0.0]), 0.0, 1 / 30, cfg)
+        cmd.advance(away, np.array([x, 0.0]), math.pi, 1 / 30, cfg)
+    assert facing.v_ref == pytest.approx(0.6) and facing.v_path == pytest.approx(0.6)
+    assert away.v_ref == pytest.approx(cfg.facing_min_frac * 0.6)
+    assert away.v_path == pytest.approx(0.6)
+    # Near the goal both come down to zero.
+    st = CommandState.start(np.array([[0.0, 0.0], [1.0, 0.0]]))
+    for _ in range(90):
+        cmd.advance(st, np.array([0.95, 0.0]), 0.0, 1 / 30, cfg)
+    assert st.v_path == 0.0 and st.v_ref == 0.0
+
+
+def test_walk_env_velocity_target_follows_the_configured_speed() -> None:
+    from workers.locomotion.reward import WalkRewardConfig
+
+    course = Course(np.array([[0.0, 0.0], [6.0, 0.0]]), math.pi)  # standing with its back to the path
+    out = {}
+    for target in ("reference", "path"):
+        env = WalkEnv(WalkEnvConfig(reward=WalkRewardConfig(speed_target=target)))
+        env.reset(seed=0, options={"course": course, "rsi": False})
+        for _ in range(20):
+            _, _, _, _, info = env.step(np.zeros(NUM_JOINTS, dtype=np.float32))
+        out[target] = info["reward_terms"]["velocity"]
+    # Standing still facing away: the reference target is ~0.3 x speed (cheap to match), the path's is not.
+    assert out["path"] < 0.5 * out["reference"]
+
+
+def test_easy_courses_are_a_training_share_and_evaluation_draws_none() -> None:
+    cfg = CourseConfig(easy_share=0.5)
+    easy = 0
+    for k in range(400):
+        c = random_course(np.random.default_rng(k), cfg)
+        first = math.atan2(c.points[1][1], c.points[1][0])
+        heading = abs((c.start_yaw - first + math.pi) % (2 * math.pi) - math.pi)
+        turns = _turns(c.points)
+        if heading <= cfg.easy_heading_rad + 1e-9 and all(t <= cfg.easy_turn_rad + 1e-9 for t in turns):
+            easy += 1
+    assert 0.45 * 400 < easy < 0.65 * 400  # half drawn easy, plus the few full-distribution courses that are
+    assert cfg.evaluation() == CourseConfig()

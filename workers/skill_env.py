@@ -33,6 +33,7 @@ from workers.body import (
     joint_ranges,
     load_model,
 )
+from workers.height_sampling import AdaptiveHeights, HeightSamplingConfig
 from workers.motion import PHASE_ORDER, Reference, ReferenceLibrary
 from workers.observation import OBS_DIM, observation, single_batch
 from workers.tasks import TaskRewardConfig, WorkArea, advance_progress, hands_in_area, task_reward_terms
@@ -75,6 +76,7 @@ class SkillEnvConfig:
     upright_height: float = 0.8  # root height counted as upright at the end of an episode [m]
     reward: TaskRewardConfig = field(default_factory=TaskRewardConfig)
     ties: TiePointsConfig | None = None  # tie by tie (workers/tie_points.py); None = one tie point per area
+    height_sampling: HeightSamplingConfig = field(default_factory=HeightSamplingConfig)  # uniform or adaptive
 
     @functools.cached_property
     def residual_scales(self) -> np.ndarray:
@@ -108,8 +110,14 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, library: ReferenceLibrary, config: SkillEnvConfig | None = None) -> None:
+    def __init__(self, library: ReferenceLibrary, config: SkillEnvConfig | None = None,
+                 heights: AdaptiveHeights | None = None) -> None:
         self.cfg = config or SkillEnvConfig()
+        # Adaptive height sampling: one sampler shared by a run's envs (the training adapter passes it in).
+        if heights is None and self.cfg.height_sampling.mode == "adaptive":
+            heights = AdaptiveHeights(*self.cfg.height_range, self.cfg.height_sampling)
+        self.heights = heights
+        self.height = 0.0
         self.library = library
         self.model = load_model()
         self.model.opt.timestep = self.cfg.control_dt / self.cfg.substeps
@@ -224,7 +232,11 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
         rng = self.np_random
         options = options or {}
         lo, hi = self.cfg.height_range
-        height = float(options.get("height", rng.uniform(lo, hi)))
+        if "height" in options:
+            height = float(options["height"])
+        else:
+            height = self.heights.draw(rng) if self.heights is not None else float(rng.uniform(lo, hi))
+        self.height = height
         ref = self._get_reference(height)
         self.reference = ref
         rsi = bool(options.get("rsi", rng.random() < self.cfg.rsi_prob))
@@ -335,7 +347,10 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
         """One control step in the native kernel; the same numbers as :meth:`step_python` (tie mode: in
         Python, :meth:`step_ties`)."""
         if self.cfg.ties is not None:
-            return self.step_ties(action)
+            out = self.step_ties(action)
+            if out[2] or out[3]:
+                self.episode_end(out[4])
+            return out
         a = np.asarray(action)
         if a.dtype not in (np.float32, np.float64) or not a.flags.c_contiguous:
             a = np.ascontiguousarray(a, dtype=np.float64)
@@ -343,7 +358,15 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
         mujoco.mj_step(self.model, self.data, nstep=self.cfg.substeps)
         obs = np.empty(OBS_DIM, dtype=np.float32)
         reward, terminated, truncated, info = self._native.post(self.data.contact.geom, obs)
+        if terminated or truncated:
+            self.episode_end(info)
         return obs, reward, terminated, truncated, info
+
+    def episode_end(self, info: dict[str, Any]) -> None:
+        """An episode ended with ``info`` (its last step's): reports it to the adaptive height sampler.
+        :meth:`step` calls it; a VecEnv that steps the kernel itself calls it for each finished episode."""
+        if self.heights is not None:
+            self.heights.record(self.height, bool(info.get("is_success", False)))
 
     def step_python(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """The reference step in Python (what :meth:`step` computes natively)."""

@@ -66,6 +66,7 @@ class CommandState:
     lateral: float = 0.0  # distance from the path [m]
     v_ref: float = 0.0  # reference speed [m/s]
     phase: float = 0.0  # gait phase [rad]
+    v_path: float = 0.0  # the speed the path asks, ramped like v_ref but not slowed for facing away [m/s]
 
     @staticmethod
     def start(points: np.ndarray) -> CommandState:
@@ -99,8 +100,9 @@ def path_heading(st: CommandState, s: float, ahead: float = 0.3) -> float:
     return math.atan2(b[1] - a[1], b[0] - a[0])
 
 
-def target_speed(st: CommandState, yaw: float, cfg: CommandConfig) -> float:
-    """Reference speed the path asks for at the current projection [m/s] (before the ramp limit)."""
+def target_speed(st: CommandState, yaw: float, cfg: CommandConfig, facing: bool = True) -> float:
+    """Reference speed the path asks for at the current projection [m/s] (before the ramp limit); with
+    ``facing`` it is also slowed while the body faces away from the path (the reference gait's speed)."""
     v = cfg.speed_mps
     remaining = st.length - st.s
     v = min(v, math.sqrt(2.0 * cfg.decel_mps2 * max(remaining - cfg.stop_m, 0.0)))
@@ -112,8 +114,9 @@ def target_speed(st: CommandState, yaw: float, cfg: CommandConfig) -> float:
         v_c = cfg.speed_mps * (1.0 - (1.0 - cfg.corner_min_frac) * turn / math.pi)
         d_c = float(st.s_vertex[i]) - st.s
         v = min(v, math.sqrt(v_c * v_c + 2.0 * cfg.decel_mps2 * max(d_c, 0.0)))
-    err = _wrap(path_heading(st, st.s) - yaw)
-    v = min(v, cfg.speed_mps * max(cfg.facing_min_frac, math.cos(err)))
+    if facing:
+        err = _wrap(path_heading(st, st.s) - yaw)
+        v = min(v, cfg.speed_mps * max(cfg.facing_min_frac, math.cos(err)))
     return max(v, 0.0) if remaining > cfg.stop_m else 0.0
 
 
@@ -124,6 +127,8 @@ def advance(st: CommandState, xy: np.ndarray, yaw: float, dt: float, cfg: Comman
     v_t = target_speed(st, yaw, cfg)
     st.v_ref += min(max(v_t - st.v_ref, -2.0 * cfg.decel_mps2 * dt), cfg.accel_mps2 * dt)
     st.v_ref = max(st.v_ref, 0.0)
+    v_p = target_speed(st, yaw, cfg, facing=False)
+    st.v_path = max(st.v_path + min(max(v_p - st.v_path, -2.0 * cfg.decel_mps2 * dt), cfg.accel_mps2 * dt), 0.0)
     alpha = min(1.0, st.v_ref / cfg.speed_mps)
     if alpha > 0.02:
         st.phase = (st.phase + 2.0 * math.pi * dt * (cfg.speed_mps / cfg.stride_m) * (0.5 + 0.5 * alpha)) % (2 * math.pi)

@@ -7,6 +7,7 @@ drawn from the ``np.random.Generator`` passed in, so a seed gives the same cours
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -22,6 +23,16 @@ class CourseConfig:
     max_turn_rad: float = math.pi  # largest turn between consecutive segments [rad]
     min_segment_m: float = 0.8  # shortest segment [m]
     start_heading_range: float = math.pi  # body heading drawn in ±this about the first segment [rad]
+    # Training only: this share of courses is drawn easy (turns and start heading within the two limits
+    # below), the rest as above; evaluation draws none (:meth:`evaluation`). 0 keeps the random stream of
+    # courses drawn before the field existed.
+    easy_share: float = 0.0
+    easy_turn_rad: float = math.radians(30.0)  # largest turn of an easy course [rad]
+    easy_heading_rad: float = math.radians(20.0)  # start heading of an easy course within ±this [rad]
+
+    def evaluation(self) -> CourseConfig:
+        """The distribution evaluations draw from: no easy share."""
+        return dataclasses.replace(self, easy_share=0.0)
 
 
 @dataclass(frozen=True)
@@ -50,6 +61,9 @@ class Course:
 def random_course(rng: np.random.Generator, cfg: CourseConfig | None = None) -> Course:
     """A random course from ``rng`` (see the module docstring)."""
     cfg = cfg or CourseConfig()
+    max_turn, heading = cfg.max_turn_rad, cfg.start_heading_range
+    if cfg.easy_share > 0.0 and rng.random() < cfg.easy_share:
+        max_turn, heading = min(max_turn, cfg.easy_turn_rad), min(heading, cfg.easy_heading_rad)
     k = int(rng.integers(cfg.waypoints[0], cfg.waypoints[1] + 1))
     total = float(rng.uniform(*cfg.length_m))
     k = max(1, min(k, int(total // cfg.min_segment_m)))
@@ -61,10 +75,10 @@ def random_course(rng: np.random.Generator, cfg: CourseConfig | None = None) -> 
     pts = [np.zeros(2)]
     for i in range(k):
         if i > 0:
-            direction += float(rng.uniform(-cfg.max_turn_rad, cfg.max_turn_rad))
+            direction += float(rng.uniform(-max_turn, max_turn))
         pts.append(pts[-1] + seg[i] * np.array([math.cos(direction), math.sin(direction)]))
     first = math.atan2(pts[1][1], pts[1][0])
-    start_yaw = first + float(rng.uniform(-cfg.start_heading_range, cfg.start_heading_range))
+    start_yaw = first + float(rng.uniform(-heading, heading))
     return Course(np.asarray(pts), wrap_angle(start_yaw))
 
 

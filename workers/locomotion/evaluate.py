@@ -70,7 +70,7 @@ class WalkEvaluation:
 
 def run_course(env: WalkEnv, policy: Policy, seed: int, cfg: EvalConfig) -> CourseResult:
     """Roll ``policy`` (deterministic) over the course drawn from ``seed``."""
-    course = random_course(np.random.default_rng(seed), env.cfg.course)
+    course = random_course(np.random.default_rng(seed), env.cfg.course.evaluation())
     obs, _ = env.reset(seed=seed, options={"course": course, "rsi": False})
     feet = [env.idx.sites["foot_l"], env.idx.sites["foot_r"]]
     stance_start: list[np.ndarray | None] = [None, None]

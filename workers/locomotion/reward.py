@@ -33,6 +33,10 @@ class WalkRewardConfig:
     # "gated": heading, lateral, upright and pose are scaled by the velocity kernel, so they pay only
     # while the body moves as commanded (standing mid-path earns ~5 % of walking).
     composition: Literal["sum", "gated"] = "sum"
+    # The speed of the velocity target: "reference", the reference gait's speed (slowed while the body faces
+    # away from the path, so a policy that keeps facing away keeps its target at 0.3 × speed: run 4 learned
+    # exactly that, models/walk/NOTES.md); "path", the speed the path asks (corners and the goal only).
+    speed_target: Literal["reference", "path"] = "reference"
 
     @property
     def w_imitation(self) -> float:

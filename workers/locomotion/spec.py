@@ -31,6 +31,9 @@ class _Course(BaseModel):
     waypoints: tuple[int, int] = (1, 4)
     max_turn_deg: float = Field(default=180.0, ge=0, le=180)
     start_heading_deg: float = Field(default=180.0, ge=0, le=180)
+    easy_share: float = Field(default=0.0, ge=0, lt=1)  # training only: share of easy courses (limits below)
+    easy_turn_deg: float = Field(default=30.0, ge=0, le=180)
+    easy_heading_deg: float = Field(default=20.0, ge=0, le=180)
 
 
 class _Planned(BaseModel):
@@ -61,6 +64,7 @@ class _Reward(BaseModel):
     w_pose: float = Field(default=0.0, ge=0)
     composition: Literal["sum", "gated"] = "sum"
     velocity_sigma: float = Field(default=0.35, gt=0, le=2)  # velocity error at which its kernel is e^-1 [m/s]
+    speed_target: Literal["reference", "path"] = "reference"  # the velocity target's speed (WalkRewardConfig)
 
 
 class _Assist(BaseModel):
@@ -144,7 +148,9 @@ def walk_env_config(s: _WalkSpec) -> WalkEnvConfig:
         residual_legs=s.residual.legs, residual_ankles=s.residual.ankles,
         course=CourseConfig(length_m=(lo, hi), waypoints=s.course.waypoints,
                             max_turn_rad=math.radians(s.course.max_turn_deg),
-                            start_heading_range=math.radians(s.course.start_heading_deg)),
+                            start_heading_range=math.radians(s.course.start_heading_deg),
+                            easy_share=s.course.easy_share, easy_turn_rad=math.radians(s.course.easy_turn_deg),
+                            easy_heading_rad=math.radians(s.course.easy_heading_deg)),
         command=CommandConfig(speed_mps=s.command.speed_mps, accel_mps2=s.command.accel_mps2,
                               decel_mps2=s.command.decel_mps2, stride_m=s.command.stride_m,
                               reference=s.command.reference, planned_step_m=s.command.planned.step_m,
@@ -152,7 +158,8 @@ def walk_env_config(s: _WalkSpec) -> WalkEnvConfig:
         reward=WalkRewardConfig(w_task=s.reward.w_task, w_velocity=s.reward.w_velocity,
                                 w_heading=s.reward.w_heading, w_lateral=s.reward.w_lateral,
                                 w_goal=s.reward.w_goal, w_upright=s.reward.w_upright, w_pose=s.reward.w_pose,
-                                composition=s.reward.composition, velocity_sigma=s.reward.velocity_sigma),
+                                composition=s.reward.composition, velocity_sigma=s.reward.velocity_sigma,
+                                speed_target=s.reward.speed_target),
     )
 
 

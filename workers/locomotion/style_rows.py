@@ -30,7 +30,7 @@ def policy_transitions(env: WalkEnv, policy: Policy, seeds: list[int]) -> np.nda
 
     rows = []
     for seed in seeds:
-        course = random_course(np.random.default_rng(seed), env.cfg.course)
+        course = random_course(np.random.default_rng(seed), env.cfg.course.evaluation())
         obs, _ = env.reset(seed=seed, options={"course": course, "rsi": False})
         prev = obs[COMMAND_DIM:].astype(np.float64)
         done = False
@@ -58,6 +58,6 @@ def procedural_transitions(env: WalkEnv, seeds: list[int], cfg: GaitConfig | Non
     from workers.skills import clip_transitions
 
     cfg = cfg or GaitConfig()
-    rows = [clip_transitions(procedural_gait_clip(random_course(np.random.default_rng(s), env.cfg.course).points,
+    rows = [clip_transitions(procedural_gait_clip(random_course(np.random.default_rng(s), env.cfg.course.evaluation()).points,
                                                   0.0, cfg)) for s in seeds]
     return np.concatenate(rows)

@@ -173,6 +173,7 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
         self.data.ctrl[self.idx.ctrl] = np.clip(q[7:], self._ranges[:, 0], self._ranges[:, 1])
         self.state.phase = float(self.starts.phase[k])
         self.state.v_ref = min(float(self.starts.speed[k]), self.cfg.command.speed_mps)
+        self.state.v_path = self.state.v_ref
 
     def root_xy_yaw(self) -> tuple[np.ndarray, float]:
         """Planar root position [m] and heading [rad]."""
@@ -205,7 +206,8 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
         v_xy = np.array([qvel[0], qvel[1]]) if not unstable else np.zeros(2)
         to_carrot = cmd.carrot(st, c.command) - xy
         n = float(np.hypot(*to_carrot))
-        v_des = st.v_ref * to_carrot / n if n > 1e-6 else np.zeros(2)
+        v_target = st.v_path if c.reward.speed_target == "path" else st.v_ref
+        v_des = v_target * to_carrot / n if n > 1e-6 else np.zeros(2)
         heading_err = _wrap(cmd.path_heading(st, st.s) - yaw)
         goal_dist = float(np.hypot(*(st.goal - xy)))
         speed = float(np.hypot(*v_xy))

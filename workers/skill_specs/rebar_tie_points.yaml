@@ -55,4 +55,9 @@ ties: {count: [1, 4], spacing_m: [0.10, 0.20], cycle_s: [0.8, 6.0], reach_tol_m:
 # a limit, its own step ~0); the trunk's bend and twist then join its step, within the last 5 cm of the target
 # (workers/tie_points.py STALL_WITHIN_M). On session 8's model without training, 10 episodes at 0.10 m: 18 -> 29
 # of 29 points tied, success 6 -> 10 of 10 ungated; gated 25 of 29, and no 15 s site stalls (docs/tie_by_tie.md).
+# Adaptive height sampling (session 11, workers/height_sampling.py): half the episodes spread evenly over 0.05 m
+# bins of height_range, half drawn in proportion to each bin's recent failure rate. Session 10's three seeds of
+# this command (uniform heights) each failed in another band (0.05-0.10 m, 0.30-0.45 m, 1.50-1.55 m) while
+# finishing >= 0.95 elsewhere (models/rebar_tie_points/NOTES.md).
+height_sampling: {mode: adaptive, bin_m: 0.05, uniform_share: 0.5, ema: 0.05}
 preset: fast8

@@ -18,12 +18,19 @@ task: walk
 action_mode: residual      # residual on the planned cycle
 residual: {arms: 0.2, trunk: 0.15, legs: 0.25, ankles: 0.2}   # [rad per unit action]; smaller than on the
                            # kinematic cycles (0.3/0.2/0.35/0.3): the reference already walks
-course: {length_m: [2.0, 12.0], waypoints: [1, 4], max_turn_deg: 180, start_heading_deg: 180}
+course: {length_m: [2.0, 12.0], waypoints: [1, 4], max_turn_deg: 180, start_heading_deg: 180,
+         easy_share: 0.5, easy_turn_deg: 30, easy_heading_deg: 20}
+                           # easy_share (training only; evaluation draws the full courses): half the training
+                           # courses nearly straight, started facing along the path. Run 4 trained on the full
+                           # distribution only and never learned to walk at the reference's speed
 command: {speed_mps: 0.6, accel_mps2: 1.2, decel_mps2: 0.8, stride_m: 0.6, reference: planned_cycle,
           planned: {step_m: 0.3, step_s: 0.5, pelvis_z: 0.90}}   # stride = two planned steps
 reward: {w_task: 0.8, w_velocity: 0.45, w_heading: 0.2, w_lateral: 0.2, w_goal: 0.15, w_upright: 0.15, w_pose: 0.1,
-         composition: gated}   # heading, lateral, upright, pose pay only while moving as commanded (run 3
+         composition: gated, speed_target: path}   # heading, lateral, upright, pose pay only while moving as commanded (run 3
                                # with "sum" learned to stand still: models/walk/NOTES.md)
+         # speed_target path: the velocity target is the path's speed, not the reference gait's (which slows
+         # to 0.3 x while the body faces away from the path: run 4 kept facing away and shuffled at 0.18 m/s,
+         # matching its target; on a straight course started facing along the path it fell within 2.7 s)
 # No root assistance: the runs that had it (NOTES) walked only while it held them.
 demonstrations:
   clips: [../../models/walk/demos/train]        # relative to this file

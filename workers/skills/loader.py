@@ -15,6 +15,7 @@ from stable_baselines3.common.torch_layers import FlattenExtractor
 
 from workers.body import NUM_JOINTS
 from workers.errors import ModelFileError
+from workers.height_sampling import HeightSamplingConfig
 from workers.manifest import read_listed
 from workers.motion import ReferenceLibrary, load_clip
 from workers.observation import OBS_DIM
@@ -33,7 +34,8 @@ def env_config_from_dict(d: dict[str, Any]) -> SkillEnvConfig:
     raw: dict[str, Any] | None = d.pop("ties", None)  # absent in models trained before tie mode
     kw: dict[str, Any] = {} if raw is None else {k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()}
     ties = None if raw is None else TiePointsConfig(**kw)
-    return SkillEnvConfig(reward=reward, ties=ties, **d)
+    sampling = HeightSamplingConfig(**d.pop("height_sampling", {}))  # absent before session 11: uniform
+    return SkillEnvConfig(reward=reward, ties=ties, height_sampling=sampling, **d)
 
 
 def build_policy(net_arch: list[int], log_std_init: float) -> ActorCriticPolicy:

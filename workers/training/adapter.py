@@ -82,14 +82,19 @@ class HumanoidTieAdapter(TrainingAdapter):
         return float(self.spec.env.reward.w_imitation)
 
     def env_fns(self, preset: Preset, seed: int) -> list[Callable[[], gym.Env]]:
+        from workers.height_sampling import AdaptiveHeights
         from workers.skill_env import SkillEnv
 
         cfg = dataclasses.replace(self.spec.env, rsi_prob=preset.rsi_prob)
         library = self.library
+        # Adaptive height sampling: one sampler for the run's envs, so each learns from all their episodes.
+        self.heights = (AdaptiveHeights(*cfg.height_range, cfg.height_sampling)
+                        if cfg.height_sampling.mode == "adaptive" else None)
+        heights = self.heights
 
         def make(i: int) -> Callable[[], gym.Env]:
             def _f() -> gym.Env:
-                env = SkillEnv(library, cfg)
+                env = SkillEnv(library, cfg, heights)
                 env.reset(seed=seed + 1000 * i)
                 return env
 

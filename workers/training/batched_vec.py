@@ -86,6 +86,7 @@ class BatchedVecEnv(DummyVecEnv):
             infos[i]["TimeLimit.truncated"] = truncated and not terminated
             if done:
                 infos[i]["terminal_observation"] = obs[i].copy()
+                self.envs[i].episode_end(infos[i])
                 reset_obs, self.reset_infos[i] = self.envs[i].reset()
                 self._save_obs(i, reset_obs)
             else:

@@ -10,6 +10,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from workers.errors import ConfigError
+from workers.height_sampling import HeightSamplingConfig
 from workers.skill_env import SkillEnvConfig
 from workers.tasks import TaskRewardConfig
 from workers.tie_points import TiePointsConfig
@@ -67,6 +68,16 @@ class _Ties(BaseModel):
     reach_retract_tau_s: float | None = Field(default=None, gt=0)  # the arms' return once every tie is done [s]; unset = reach_tau_s
 
 
+class _HeightSampling(BaseModel):
+    """How training episodes draw their work height (workers.height_sampling)."""
+
+    model_config = ConfigDict(extra="forbid")
+    mode: Literal["uniform", "adaptive"] = "uniform"
+    bin_m: float = Field(default=0.05, gt=0, le=3)  # adaptive: bin width [m]
+    uniform_share: float = Field(default=0.5, ge=0, le=1)  # adaptive: share of draws spread evenly over the bins
+    ema: float = Field(default=0.05, gt=0, le=1)  # adaptive: weight of one episode in its bin's failure average
+
+
 class _Reference(BaseModel):
     model_config = ConfigDict(extra="forbid")
     heights: list[float] = Field(min_length=1)
@@ -91,6 +102,7 @@ class _Spec(BaseModel):
     reference: _Reference
     demonstrator: _Demonstrator = _Demonstrator()
     ties: _Ties | None = None  # tie by tie; omitted = one tie point per area (work_s with both hands in the area)
+    height_sampling: _HeightSampling = _HeightSampling()
     preset: str = "fast"
 
     @model_validator(mode="after")
@@ -190,6 +202,7 @@ def load_skill_spec(path: str | Path) -> SkillSpec:
             precision_baseline_m=s.reward.precision_m,
         ),
         ties=_ties_config(path, s.ties),
+        height_sampling=HeightSamplingConfig(**s.height_sampling.model_dump()),
     )
     syn = s.demonstrations.synthetic
     clips = tuple((path.parent / c).resolve() for c in s.demonstrations.clips)

@@ -88,8 +88,12 @@ def _save_checkpoint(sess: TrainSession, ck: CheckpointDir) -> Path:
     save_torch_state(tmp / "policy_optim.pt", sess.model.policy.optimizer.state_dict())
     if sess.disc is not None:
         save_torch_state(tmp / "disc_optim.pt", sess.disc.opt.state_dict())
-    write_json(tmp / "state.json", {"num_timesteps": int(sess.model.num_timesteps),
-                                    "elapsed_s": sess.elapsed_s, "history": sess.history})
+    state: dict[str, Any] = {"num_timesteps": int(sess.model.num_timesteps), "elapsed_s": sess.elapsed_s,
+                             "history": sess.history}
+    heights = getattr(sess.adapter, "heights", None)
+    if heights is not None:  # the adaptive height sampler's bins, so a resumed run draws as this one would
+        state["height_sampling"] = heights.summary()
+    write_json(tmp / "state.json", state)
     return ck.commit(tmp, int(sess.model.num_timesteps))
 
 
@@ -110,6 +114,9 @@ def _load_checkpoint(sess: TrainSession, path: Path) -> None:
     sess.model.num_timesteps = int(state["num_timesteps"])
     sess.elapsed_s = float(state["elapsed_s"])
     sess.history = list(state["history"])
+    heights = getattr(sess.adapter, "heights", None)
+    if heights is not None and "height_sampling" in state:
+        heights.restore(state["height_sampling"])
 
 
 class ThreadPhaseCallback(BaseCallback):

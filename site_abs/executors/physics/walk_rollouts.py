@@ -27,7 +27,7 @@ def walk_rollouts(skill: WalkSkill, episodes: int, seed: int = CALIBRATION_SEED,
     samples: list[WalkSample] = []
     failed = 0
     for k in tqdm(range(episodes), desc="walk rollouts", disable=not progress):
-        course = random_course(np.random.default_rng(seed + k), env.cfg.course)
+        course = random_course(np.random.default_rng(seed + k), env.cfg.course.evaluation())
         obs, _ = env.reset(seed=seed + k, options={"course": course, "rsi": False})
         info: dict = {}
         while True:
