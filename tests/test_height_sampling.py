@@ -97,3 +97,20 @@ def test_uniform_mode_keeps_the_random_stream(reference_library) -> None:
     lo, hi = env.cfg.height_range
     rng = np.random.default_rng(11)  # gymnasium seeds np_random with PCG64 from the seed
     assert info["height"] == pytest.approx(float(rng.uniform(lo, hi)))
+
+
+def test_a_given_height_leaves_the_episode_stream_as_before(reference_library) -> None:
+    """A reset with ``options['height']`` still draws (and drops) the uniform height, in both modes, so an
+    evaluation's tie counts, spacings and cycles are the same episodes as before the sampler existed."""
+    uniform = SkillEnvConfig(start_phase="lower", ties=TiePointsConfig())
+    adaptive = dataclasses.replace(uniform, height_sampling=HeightSamplingConfig(mode="adaptive"))
+    for seed in range(4):
+        draws = []
+        for cfg in (uniform, adaptive):
+            env = SkillEnv(reference_library, cfg)
+            _, info = env.reset(seed=seed, options={"height": 0.7, "rsi": False})
+            draws.append((info["ties"], info["spacing_m"], info["cycle_s"], env.data.qpos.tobytes()))
+        free = SkillEnv(reference_library, uniform)
+        _, info = free.reset(seed=seed, options={"rsi": False})
+        assert draws[0] == draws[1]
+        assert (info["ties"], info["spacing_m"], info["cycle_s"]) == draws[0][:3]

@@ -17,7 +17,7 @@ from site_abs.errors import ScenarioError
 from site_abs.executors import make_executor
 from site_abs.scenario import load_scenario_text, with_overrides
 from site_abs.site import PathPlanner
-from workers.skills import evaluation_heights, height_grid, validated_range
+from workers.skills import evaluation_heights, height_grid, validated_range, validated_ranges
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -45,6 +45,17 @@ def test_validated_range_is_the_longest_passing_run() -> None:
     assert vr is not None and (vr.lo, vr.hi) == (0.1, 0.2)
     assert vr.failed == (0.05, 0.25)
     assert validated_range({"0.50": {"success_rate": 0.2}}) is None
+
+
+def test_validated_ranges_are_every_passing_run() -> None:
+    table = {f"{h:.2f}": {"success_rate": s} for h, s in
+             [(0.05, 1.0), (0.1, 1.0), (0.15, 0.93), (0.2, 1.0), (0.25, 0.97), (0.3, 1.0), (0.35, 0.5), (0.4, 1.0)]}
+    runs = validated_ranges(table)
+    assert [(r.lo, r.hi) for r in runs] == [(0.05, 0.1), (0.2, 0.3), (0.4, 0.4)]
+    assert all(r.failed == (0.15, 0.35) for r in runs)
+    vr = validated_range(table)
+    assert vr is not None and (vr.lo, vr.hi) == (0.2, 0.3)  # the longest (three heights)
+    assert validated_ranges({"0.50": {"success_rate": 0.2}}) == ()
 
 
 SCENARIO = """
@@ -83,3 +94,22 @@ def test_an_area_outside_the_validated_range_is_flagged_and_refused_by_physics(
     with pytest.raises(ScenarioError, match="lies outside"):
         make_executor("physics").setup(with_overrides(sc, executor="physics"), PathPlanner(sc.site),
                                        np.random.default_rng(0))
+
+
+def test_an_area_between_two_passing_runs_is_flagged_and_one_inside_either_is_not(
+        skill: Path, tmp_path: Path) -> None:
+    m = json.loads((skill / "metrics.json").read_text())
+    m["validated_ranges"] = [{"lo_m": 0.1, "hi_m": 0.35, "max_gap_m": 0.05}, {"lo_m": 0.5, "hi_m": 1.2, "max_gap_m": 0.05}]
+    (skill / "metrics.json").write_text(json.dumps(m))  # validated_range (the longest) stays 0.10-1.20
+    text = SCENARIO.replace("SKILL", str(skill))
+    assert load_scenario_text(text.replace("HEIGHT", "0.8"), path=tmp_path / "a.yaml").height_flags == ()
+    sc = load_scenario_text(text.replace("height: 0.3", "height: 0.42").replace("HEIGHT", "0.8"),
+                            path=tmp_path / "b.yaml")
+    assert len(sc.height_flags) == 1
+    assert re.search(r"area 'low' at height 0\.420 m lies outside .*0\.10-0\.35, 0\.50-1\.20 m", sc.height_flags[0])
+    m["validated_ranges"] = [{"lo_m": 0.1}]
+    (skill / "metrics.json").write_text(json.dumps(m))
+    from workers.errors import ModelFileError
+
+    with pytest.raises(ModelFileError, match="validated_ranges must hold lo_m and hi_m"):
+        load_scenario_text(text.replace("HEIGHT", "0.8"), path=tmp_path / "c.yaml")

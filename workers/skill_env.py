@@ -232,10 +232,11 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
         rng = self.np_random
         options = options or {}
         lo, hi = self.cfg.height_range
-        if "height" in options:
-            height = float(options["height"])
-        else:
-            height = self.heights.draw(rng) if self.heights is not None else float(rng.uniform(lo, hi))
+        if self.heights is not None and "height" not in options:
+            height = self.heights.draw(rng)
+        else:  # drawn even when the height is given, so every later draw of the episode stays where it was
+            drawn = float(rng.uniform(lo, hi))
+            height = float(options.get("height", drawn))
         self.height = height
         ref = self._get_reference(height)
         self.reference = ref

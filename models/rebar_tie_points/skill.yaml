@@ -64,4 +64,9 @@ ties:
   reach_feedback_damping_m: 0.05
   reach_feedback_trunk: twist_bend
   reach_retract_tau_s: 0.05
+height_sampling:
+  mode: adaptive
+  bin_m: 0.05
+  uniform_share: 0.5
+  ema: 0.05
 preset: fast8

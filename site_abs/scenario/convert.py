@@ -62,22 +62,28 @@ def check_capabilities(crew: tuple[WorkerSpec, ...], drafts: list[AreaDraft], lo
                             fix="add a worker who can do it, or change the area's kind")
 
 
-def _validated_range(skill_dir: Path) -> tuple[float, float] | None:
-    """(lo, hi) [m] where the skill's own evaluation passed (``metrics.json`` → ``validated_range``, written by
-    ``site-abs eval``); None when its evaluation states none (older evaluations, robot skills)."""
+def _validated_ranges(skill_dir: Path) -> list[tuple[float, float]] | None:
+    """The (lo, hi) runs [m] where the skill's own evaluation passed (``metrics.json`` → ``validated_ranges``,
+    written by ``site-abs eval`` since session 11; evaluations before it state only ``validated_range``, the
+    longest run); None when its evaluation states none (older evaluations, robot skills)."""
     from workers import safe_read
 
     path = skill_dir / "metrics.json"
     if not path.is_file():
         return None
     m = safe_read.read_json(path, root=skill_dir, error=ModelFileError)
-    vr = m.get("validated_range") if isinstance(m, dict) else None
-    if not isinstance(vr, dict):
+    if not isinstance(m, dict):
+        return None
+    vr = m.get("validated_range")
+    runs = m.get("validated_ranges")
+    field = "validated_ranges" if isinstance(runs, list) and runs else "validated_range"
+    items = runs if field == "validated_ranges" else ([vr] if isinstance(vr, dict) else [])
+    if not items:
         return None
     try:
-        return float(vr["lo_m"]), float(vr["hi_m"])
+        return [(float(r["lo_m"]), float(r["hi_m"])) for r in items]
     except (KeyError, TypeError, ValueError) as exc:
-        raise ModelFileError(f"{path}: validated_range must hold lo_m and hi_m [m] ({exc}); re-run `site-abs eval "
+        raise ModelFileError(f"{path}: {field} must hold lo_m and hi_m [m] ({exc}); re-run `site-abs eval "
                              f"{skill_dir} --update-card`") from exc
 
 
@@ -85,12 +91,12 @@ def check_skill_heights(crew: tuple[WorkerSpec, ...], drafts: list[AreaDraft]) -
     """Areas outside the validated range of every worker who can take them (issue #15: a skill is trusted
     only where its own evaluation passed). One message per area kind and skill, naming the first such
     area, the count, the range and the fix; the physics executor refuses them, the surrogate flags them."""
-    ranges = {w.skill_dir: _validated_range(w.skill_dir) for w in crew}
+    ranges = {w.skill_dir: _validated_ranges(w.skill_dir) for w in crew}
     able_of: dict[str, list[tuple[float, float]] | None] = {}
     for kind in sorted({d.kind for d in drafts}):  # who can take each kind, and the ranges they bring
         stated = [ranges[w.skill_dir] for w in crew if w.can_work(kind)]
-        known = [r for r in stated if r is not None]
-        able_of[kind] = known if stated and len(known) == len(stated) else None
+        known = [r for rs in stated if rs is not None for r in rs]
+        able_of[kind] = known if stated and all(rs is not None for rs in stated) else None
     ok: dict[tuple[str, float], bool] = {}
     outside: dict[str, list[AreaDraft]] = {}
     for d in drafts:
@@ -105,12 +111,12 @@ def check_skill_heights(crew: tuple[WorkerSpec, ...], drafts: list[AreaDraft]) -
     out = []
     for kind, ds in outside.items():
         w = next(w for w in crew if w.can_work(kind))
-        lo, hi = ranges[w.skill_dir] or (math.nan, math.nan)
+        spans = ", ".join(f"{lo:.2f}-{hi:.2f}" for lo, hi in ranges[w.skill_dir] or [(math.nan, math.nan)])
         d = ds[0]
         more = f" (and {len(ds) - 1} more {kind} areas)" if len(ds) > 1 else ""
         out.append(f"work_areas[{d.entry}]: area '{d.id}' at height {d.height_m:.3f} m{more} lies outside where "
-                   f"skill '{w.skill_dir.name}' passed its own evaluation ({lo:.2f}-{hi:.2f} m, "
-                   f"{w.skill_dir / 'metrics.json'}: validated_range); fix: change the height, give the crew a "
+                   f"skill '{w.skill_dir.name}' passed its own evaluation ({spans} m, "
+                   f"{w.skill_dir / 'metrics.json'}: validated_ranges); fix: change the height, give the crew a "
                    f"skill validated there, or evaluate it there (`site-abs eval {w.skill_dir} --heights "
                    f"{d.height_m:.2f} --out DIR`)")
     return tuple(out)

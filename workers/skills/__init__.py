@@ -10,6 +10,7 @@ from workers.skills.heights import (
     evaluation_heights,
     height_grid,
     validated_range,
+    validated_ranges,
 )
 from workers.skills.loader import Skill
 from workers.skills.style import (
@@ -20,4 +21,4 @@ from workers.skills.style import (
     synthetic_source,
 )
 
-__all__ = ["SUCCESS_BAR", "Skill", "ValidatedRange", "check_card_overwrite", "clip_transitions", "evaluate", "evaluate_and_write", "evaluation_heights", "height_grid", "folder_source", "learning_curve_png", "reference_completion_s", "rollout_transitions", "style_score", "synthetic_source", "validated_range", "zero_policy"]
+__all__ = ["SUCCESS_BAR", "Skill", "ValidatedRange", "check_card_overwrite", "clip_transitions", "evaluate", "evaluate_and_write", "evaluation_heights", "height_grid", "folder_source", "learning_curve_png", "reference_completion_s", "rollout_transitions", "style_score", "synthetic_source", "validated_range", "validated_ranges", "zero_policy"]

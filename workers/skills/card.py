@@ -16,7 +16,13 @@ from workers.manifest import read_manifest
 from workers.output_dir import check_replaceable, replace_dir
 from workers.skills.curve import learning_curve_png
 from workers.skills.evaluate import EpisodeResult, Policy, compare_methods, evaluate, summarise, zero_policy
-from workers.skills.heights import RANDOM_HEIGHT_SEED, SUCCESS_BAR, evaluation_heights, validated_range
+from workers.skills.heights import (
+    RANDOM_HEIGHT_SEED,
+    SUCCESS_BAR,
+    evaluation_heights,
+    validated_range,
+    validated_ranges,
+)
 from workers.skills.loader import Skill
 from workers.skills.tie_card import fmt as _fmt
 from workers.skills.tie_card import tie_bands, tie_lines
@@ -124,6 +130,8 @@ def evaluate_and_write(model: Path, heights: Sequence[float] | None, episodes: i
         "random_heights_seed": RANDOM_HEIGHT_SEED if extra else None,
         "validated_range": None if vr is None else {"lo_m": vr.lo, "hi_m": vr.hi, "success_bar": vr.bar,
                                                     "max_gap_m": vr.step, "failed_heights_m": list(vr.failed)},
+        # every passing run: scenarios may use the skill inside any of them (site_abs.scenario.convert)
+        "validated_ranges": [{"lo_m": r.lo, "hi_m": r.hi, "max_gap_m": r.step} for r in validated_ranges(table)],
         "training": blocks["shipped"],
         "methods": {n: {"heights": summarise([r for r in results[n] if round(r.height, 4) in on_grid], env),
                         "random_heights": summarise([r for r in results[n] if round(r.height, 4) not in on_grid], env,
@@ -173,9 +181,11 @@ def _validated_lines(m: dict[str, Any]) -> list[str]:
                 "are refused for this skill."]
     else:
         failed = ", ".join(f"{h:.2f}" for h in vr["failed_heights_m"]) or "none"
-        out += ["", f"**Validated range: {vr['lo_m']:.2f}–{vr['hi_m']:.2f} m** (every grid height in it ≥ "
-                f"{vr['success_bar']:.0%} success; heights below the bar: {failed}). `site-abs validate` and `run` "
-                "refuse areas outside it for this skill."]
+        runs = m.get("validated_ranges") or [vr]
+        spans = ", ".join(f"{r['lo_m']:.2f}–{r['hi_m']:.2f}" for r in runs)
+        out += ["", f"**Validated range: {vr['lo_m']:.2f}–{vr['hi_m']:.2f} m** (the longest run of grid heights each ≥ "
+                f"{vr['success_bar']:.0%} success; heights below the bar: {failed}). Passing runs: {spans} m; "
+                "`site-abs validate` and `run` refuse areas outside all of them for this skill."]
     return out
 
 

@@ -4,9 +4,11 @@ A skill declares the heights it was trained for (``env.height_range`` in ``train
 evaluation covers all of them: a grid over the whole range (step ≤ :data:`GRID_STEP_M`, both ends
 included) plus :data:`N_RANDOM` heights drawn uniformly from it with :data:`RANDOM_HEIGHT_SEED`, a
 seed no training run uses (training seeds are small integers; the per-episode heights of training
-come from those). The **validated range** is the longest run of consecutive grid heights that each
-reached the success bar; scenarios may only put the skill's areas inside it
-(:func:`validated_range`, checked when a scenario is read).
+come from those). The **validated ranges** are the runs of consecutive grid heights that each reached the
+success bar (:func:`validated_ranges`); scenarios may only put the skill's areas inside one of them (checked
+when a scenario is read). The **validated range** is the longest of them (:func:`validated_range`, the card's
+headline; until session 11 it was the only one scenarios were held to, so a single height 2 episodes short
+of the bar also shut out every passing height on its far side).
 """
 
 from __future__ import annotations
@@ -56,28 +58,47 @@ class ValidatedRange(NamedTuple):
     failed: tuple[float, ...]  # evaluated grid heights below the bar
 
 
-def validated_range(heights: Mapping[str, Mapping[str, Any]], bar: float = SUCCESS_BAR,
-                    grid: list[float] | None = None) -> ValidatedRange | None:
-    """The longest run of consecutive evaluated heights with success ≥ ``bar`` (None: no height passed).
-
-    ``heights``: ``metrics.json``'s per-height table (``"0.10": {"success_rate": ...}``); ``grid``: the heights
-    that count (default: all in the table).
-    """
+def _passing_runs(heights: Mapping[str, Mapping[str, Any]], bar: float,
+                  grid: list[float] | None) -> tuple[list[list[float]], tuple[float, ...]]:
+    """Runs of consecutive evaluated heights with success >= ``bar``, and the heights below it."""
     rows = sorted((float(k), float(v.get("success_rate") or 0.0)) for k, v in heights.items())
     if grid is not None:
         keep = {round(h, 2) for h in grid}
         rows = [r for r in rows if round(r[0], 2) in keep]
-    best: list[tuple[float, float]] = []
-    cur: list[tuple[float, float]] = []
+    runs: list[list[float]] = []
+    cur: list[float] = []
     for h, s in rows:
         if s >= bar - 1e-12:
-            cur.append((h, s))
-            if len(cur) > len(best):
-                best = list(cur)
-        else:
+            cur.append(h)
+        elif cur:
+            runs.append(cur)
             cur = []
-    if not best:
+    if cur:
+        runs.append(cur)
+    return runs, tuple(h for h, s in rows if s < bar - 1e-12)
+
+
+def _as_range(run: list[float], bar: float, failed: tuple[float, ...]) -> ValidatedRange:
+    return ValidatedRange(run[0], run[-1], bar, float(np.diff(run).max()) if len(run) > 1 else 0.0, failed)
+
+
+def validated_ranges(heights: Mapping[str, Mapping[str, Any]], bar: float = SUCCESS_BAR,
+                     grid: list[float] | None = None) -> tuple[ValidatedRange, ...]:
+    """Every run of consecutive evaluated heights with success >= ``bar``, lowest first (empty: none passed).
+
+    ``heights``: ``metrics.json``'s per-height table (``"0.10": {"success_rate": ...}``); ``grid``: the heights
+    that count (default: all in the table).
+    """
+    runs, failed = _passing_runs(heights, bar, grid)
+    return tuple(_as_range(r, bar, failed) for r in runs)
+
+
+def validated_range(heights: Mapping[str, Mapping[str, Any]], bar: float = SUCCESS_BAR,
+                    grid: list[float] | None = None) -> ValidatedRange | None:
+    """The run of :func:`validated_ranges` with the most heights (the lowest of equally long ones; None: no
+    height passed)."""
+    runs, failed = _passing_runs(heights, bar, grid)
+    if not runs:
         return None
-    gaps = np.diff([h for h, _ in best])
-    return ValidatedRange(best[0][0], best[-1][0], bar, float(gaps.max()) if len(gaps) else 0.0,
-                          tuple(h for h, s in rows if s < bar - 1e-12))
+    best = max(runs, key=len)  # max keeps the first of equally long runs
+    return _as_range(best, bar, failed)
