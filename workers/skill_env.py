@@ -73,6 +73,11 @@ class SkillEnvConfig:
     end_slack_s: float = 1.5  # episode continues this long after the reference ends [s]
     start_noise_m: float = 0.02  # uniform noise on the start position [m]
     start_yaw_noise: float = 0.05  # uniform noise on the start heading [rad]
+    # "rigid": the noise moves the body and the work area together (the relative geometry never changes);
+    # "body": it moves the body only, the area and its tie points stay, as the physics executor places a worker
+    # (site_abs/executors/physics/tying.py TieJob.place). Session 11: a model trained "rigid" fell at 0.30 m in
+    # 5 of 16 site-world rollouts and in 0 of 16 with the placement noise off (models/rebar_tie_points/NOTES.md).
+    start_noise: Literal["rigid", "body"] = "rigid"
     upright_height: float = 0.8  # root height counted as upright at the end of an episode [m]
     reward: TaskRewardConfig = field(default_factory=TaskRewardConfig)
     ties: TiePointsConfig | None = None  # tie by tie (workers/tie_points.py); None = one tie point per area
@@ -118,6 +123,8 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
             heights = AdaptiveHeights(*self.cfg.height_range, self.cfg.height_sampling)
         self.heights = heights
         self.height = 0.0
+        self._frame_yaw, self._frame_shift = 0.0, np.zeros(2)
+        self._task_yaw, self._task_shift = 0.0, np.zeros(2)
         self.library = library
         self.model = load_model()
         self.model.opt.timestep = self.cfg.control_dt / self.cfg.substeps
@@ -262,11 +269,12 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
             mujoco.mj_differentiatePos(self.model, self.data.qvel, ref.dt, qpos, nxt)
         self.data.ctrl[self.idx.ctrl] = np.clip(qpos[7:], self._ranges[:, 0], self._ranges[:, 1])
         mujoco.mj_forward(self.model, self.data)
-        center = self._to_world(ref.tie_point)
+        self._task_yaw, self._task_shift = (yaw, shift) if self.cfg.start_noise == "rigid" else (0.0, np.zeros(2))
+        center = self._task_to_world(ref.tie_point)
         self.area = WorkArea(
             center=(float(center[0]), float(center[1]), float(center[2])),
             half_size=self.cfg.area_half_size,
-            yaw=yaw,
+            yaw=self._task_yaw,
             work_s=self.cfg.work_s,
         )
         self.t = i0 * ref.dt
@@ -295,7 +303,7 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
         spacing = float(options.get("spacing", rng.uniform(*tc.spacing_m)))
         cycle = float(options.get("cycle_s", rng.uniform(*tc.cycle_s)))
         local = layout(ref.tie_point, count, spacing, vertical=height >= tc.vertical_from_m)
-        self.ties = TieSequence(np.array([self._to_world(p) for p in local]), cycle)
+        self.ties = TieSequence(np.array([self._task_to_world(p) for p in local]), cycle)
         tie0, tie1 = ref.tie_interval
         if self.t >= tie1:  # an RSI start in the rise: the area's ties are done, the episode practises rising
             self.ties.index = count
@@ -333,8 +341,14 @@ class SkillEnv(gym.Env[np.ndarray, np.ndarray]):
         return float(ref.phase_times[PHASE_ORDER.index(self.cfg.start_phase)])
 
     def _to_world(self, p: np.ndarray) -> np.ndarray:
+        """A point of the reference frame where the (noisy) start puts the body."""
         c, s = math.cos(self._frame_yaw), math.sin(self._frame_yaw)
         return np.array([c * p[0] - s * p[1] + self._frame_shift[0], s * p[0] + c * p[1] + self._frame_shift[1], p[2]])
+
+    def _task_to_world(self, p: np.ndarray) -> np.ndarray:
+        """A point of the reference frame where the work area lies (with the body, or without its start noise)."""
+        c, s = math.cos(self._task_yaw), math.sin(self._task_yaw)
+        return np.array([c * p[0] - s * p[1] + self._task_shift[0], s * p[0] + c * p[1] + self._task_shift[1], p[2]])
 
     # --- stepping --------------------------------------------------------------------------------
     def targets(self, action: np.ndarray) -> np.ndarray:

@@ -97,6 +97,7 @@ class _Spec(BaseModel):
     residual_scale_legs: float = Field(default=0.1, gt=0)
     residual_scale_ankles: float = Field(default=0.05, gt=0)
     end_slack_s: float = Field(default=1.5, ge=0, le=30)  # the episode goes on this long after the reference ends [s]
+    start_noise: Literal["rigid", "body"] = "rigid"  # the start noise moves body and area together, or the body only
     reward: _Reward = _Reward()
     demonstrations: _Demos
     reference: _Reference
@@ -194,6 +195,7 @@ def load_skill_spec(path: str | Path) -> SkillSpec:
         residual_scale_legs=s.residual_scale_legs,
         residual_scale_ankles=s.residual_scale_ankles,
         end_slack_s=s.end_slack_s,
+        start_noise=s.start_noise,
         reward=TaskRewardConfig(
             w_task=s.reward.w_task,
             w_root=s.reward.w_root,
