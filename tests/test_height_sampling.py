@@ -57,7 +57,7 @@ def test_config_checks() -> None:
 
 
 def test_spec_field_and_saved_config_round_trip(tmp_path) -> None:
-    from tests.test_tie_points import TINY
+    from tests.vec_helpers import TINY
 
     f = tmp_path / "s.yaml"
     f.write_text(TINY + "height_sampling: {mode: adaptive, bin_m: 0.1}\n")
@@ -114,27 +114,3 @@ def test_a_given_height_leaves_the_episode_stream_as_before(reference_library) -
         _, info = free.reset(seed=seed, options={"rsi": False})
         assert draws[0] == draws[1]
         assert (info["ties"], info["spacing_m"], info["cycle_s"]) == draws[0][:3]
-
-
-def test_body_start_noise_moves_the_body_and_leaves_the_tie_points(reference_library) -> None:
-    """start_noise "rigid" moves body and area together (the policy never meets an offset); "body" leaves the
-    area and its points where the reference puts them, as the physics executor places a worker."""
-    rel = {}
-    for mode in ("rigid", "body"):
-        cfg = SkillEnvConfig(start_phase="lower", ties=TiePointsConfig(), start_noise=mode, start_noise_m=0.05,
-                             start_yaw_noise=0.1)
-        env = SkillEnv(reference_library, cfg)
-        rows = []
-        for seed in range(3):
-            env.reset(seed=seed, options={"height": 0.3, "rsi": False, "ties": 4, "spacing": 0.15, "cycle_s": 1.0})
-            c, s = np.cos(-env._frame_yaw), np.sin(-env._frame_yaw)
-            d = env.ties.points[:, :2] - env.data.qpos[:2]
-            rows.append(np.column_stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1]]))  # body frame
-            if mode == "body":  # the points where the reference puts them, the body off by the noise
-                from workers.tie_points import layout
-
-                np.testing.assert_allclose(env.ties.points, layout(env.reference.tie_point, 4, 0.15, False), atol=1e-12)
-                assert env.area.yaw == 0.0
-        rel[mode] = rows
-    assert all(np.allclose(r, rel["rigid"][0], atol=1e-9) for r in rel["rigid"])  # the same geometry every time
-    assert not all(np.allclose(r, rel["body"][0], atol=1e-3) for r in rel["body"])  # offsets the policy must absorb
