@@ -62,15 +62,17 @@ class Rollout:
 
 
 def run_rollouts(skill: Skill, heights: Sequence[float], rng: np.random.Generator,
-                 max_s: float = 60.0) -> list[Rollout]:
-    """Tie once at each of ``heights`` (batched 16 per world); start noise from ``rng``."""
+                 max_s: float = 60.0, placement_noise: bool = True) -> list[Rollout]:
+    """Tie once at each of ``heights`` (batched 16 per world); start noise from ``rng`` (``placement_noise``
+    False: every worker exactly at its nominal start, as benchmarks/site_start_noise.py compares)."""
     out: list[Rollout] = []
     for k in range(0, len(heights), BATCH):
-        out.extend(_batch(skill, list(heights[k:k + BATCH]), rng, max_s))
+        out.extend(_batch(skill, list(heights[k:k + BATCH]), rng, max_s, placement_noise))
     return out
 
 
-def _batch(skill: Skill, heights: list[float], rng: np.random.Generator, max_s: float) -> list[Rollout]:
+def _batch(skill: Skill, heights: list[float], rng: np.random.Generator, max_s: float,
+           placement_noise: bool = True) -> list[Rollout]:
     cfg = skill.env_config
     n = len(heights)
     cols = math.ceil(math.sqrt(n))
@@ -87,7 +89,7 @@ def _batch(skill: Skill, heights: list[float], rng: np.random.Generator, max_s: 
     jobs = [TieJob.make(f"w{i}", i, skill, i, (x, y, h), 0.0, cfg.work_s, patch_area(skill, h))
             for i, ((x, y), h) in enumerate(zip(spots, heights, strict=True))]
     for job in jobs:
-        job.place(world, rng)
+        job.place(world, rng if placement_noise else None)
     obs = obs_array(world, world.observe(), np.zeros((n, OBS_DIM)))
     tie_obs(world, jobs, obs)
     failed: dict[int, str] = {}
