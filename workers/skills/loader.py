@@ -45,6 +45,26 @@ def build_policy(net_arch: list[int], log_std_init: float) -> ActorCriticPolicy:
                              net_arch={"pi": net_arch, "vf": net_arch}, log_std_init=log_std_init)
 
 
+def load_weights(folder: Path, policy: ActorCriticPolicy) -> tuple[np.ndarray, np.ndarray]:
+    """Load ``folder/policy.safetensors`` into ``policy`` (inference mode) and return the observation
+    normaliser's mean and standard deviation from ``folder/obs_norm.safetensors``."""
+    try:
+        policy.load_state_dict(load_tensors(folder / "policy.safetensors"))
+    except RuntimeError as exc:
+        raise ModelFileError(f"{folder / 'policy.safetensors'}: does not match the network in training.json ({exc})") from exc
+    policy.set_training_mode(False)
+    norm = load_tensors(folder / "obs_norm.safetensors")
+    try:
+        mean = norm["mean"].double().numpy()
+        std = np.sqrt(norm["var"].double().numpy() + 1e-8)
+    except KeyError as exc:
+        raise ModelFileError(f"{folder / 'obs_norm.safetensors'}: no tensor {exc}; expected 'mean' and 'var'") from exc
+    if mean.shape != (OBS_DIM,) or std.shape != (OBS_DIM,) or not np.all(np.isfinite(mean) & np.isfinite(std)):
+        raise ModelFileError(f"{folder / 'obs_norm.safetensors'}: expected finite 'mean' and 'var' of shape "
+                             f"({OBS_DIM},), got {tuple(mean.shape)} and {tuple(std.shape)}")
+    return mean, std
+
+
 @dataclass
 class Skill:
     """A trained skill: policy, observation normaliser, kinematic reference, env config."""
@@ -77,20 +97,7 @@ class Skill:
         except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
             raise ModelFileError(f"{folder / 'training.json'}: unreadable or malformed ({type(exc).__name__}: "
                                  f"{exc}); re-train the skill or restore the folder") from exc
-        try:
-            policy.load_state_dict(load_tensors(folder / "policy.safetensors"))
-        except RuntimeError as exc:
-            raise ModelFileError(f"{folder / 'policy.safetensors'}: does not match the network in training.json ({exc})") from exc
-        policy.set_training_mode(False)
-        norm = load_tensors(folder / "obs_norm.safetensors")
-        try:
-            mean = norm["mean"].double().numpy()
-            std = np.sqrt(norm["var"].double().numpy() + 1e-8)
-        except KeyError as exc:
-            raise ModelFileError(f"{folder / 'obs_norm.safetensors'}: no tensor {exc}; expected 'mean' and 'var'") from exc
-        if mean.shape != (OBS_DIM,) or std.shape != (OBS_DIM,) or not np.all(np.isfinite(mean) & np.isfinite(std)):
-            raise ModelFileError(f"{folder / 'obs_norm.safetensors'}: expected finite 'mean' and 'var' of shape "
-                                 f"({OBS_DIM},), got {tuple(mean.shape)} and {tuple(std.shape)}")
+        mean, std = load_weights(folder, policy)
         clips = [load_clip(p) for p in refs]
         if not clips:
             raise ModelFileError(f"{folder / 'reference'}: no reference clips")

@@ -37,5 +37,6 @@ def save_model_folder(req: TrainRequest, sess: TrainSession) -> None:
         "versions": {"python": platform.python_version(), "torch": torch.__version__},
         "root_assistance": None,
         "init_from": sess.init_from,
+        "selection": sess.selection,
     })
     write_manifest(out, files)

@@ -42,3 +42,4 @@ class TrainSession:
     history: list[dict[str, Any]]
     elapsed_s: float
     init_from: dict[str, Any] | None = None  # what --init-from loaded (training.json's ``init_from``)
+    selection: dict[str, Any] | None = None  # checkpoint selection's record (training.json's ``selection``)

@@ -14,6 +14,7 @@ from workers.height_sampling import HeightSamplingConfig
 from workers.skill_env import SkillEnvConfig
 from workers.tasks import TaskRewardConfig
 from workers.tie_points import TiePointsConfig
+from workers.training.selection import SelectionConfig
 
 
 class _Synthetic(BaseModel):
@@ -78,6 +79,17 @@ class _HeightSampling(BaseModel):
     ema: float = Field(default=0.05, gt=0, le=1)  # adaptive: weight of one episode in its bin's failure average
 
 
+class _Selection(BaseModel):
+    """Checkpoint selection on validation episodes (workers.training.selection)."""
+
+    model_config = ConfigDict(extra="forbid")
+    every: int = Field(default=65_536, ge=1)  # samples between candidates
+    start: float = Field(default=0.5, ge=0, le=1)  # share of the run before the first candidate
+    bins: int = Field(default=16, ge=1, le=1000)  # height bins, one validation height in each
+    episodes: int = Field(default=8, ge=1, le=1000)  # validation episodes per height
+    seed: int = Field(default=30_000_000, ge=0)  # validation heights and episode seeds
+
+
 class _Reference(BaseModel):
     model_config = ConfigDict(extra="forbid")
     heights: list[float] = Field(min_length=1)
@@ -104,6 +116,7 @@ class _Spec(BaseModel):
     demonstrator: _Demonstrator = _Demonstrator()
     ties: _Ties | None = None  # tie by tie; omitted = one tie point per area (work_s with both hands in the area)
     height_sampling: _HeightSampling = _HeightSampling()
+    selection: _Selection | None = None  # omitted: the run's last policy ships
     preset: str = "fast"
 
     @model_validator(mode="after")
@@ -137,6 +150,7 @@ class SkillSpec:
     source: Path
     raw: dict[str, Any] = field(default_factory=dict)
     demo_timing: tuple[tuple[str, float], ...] = ()  # DemoConfig overrides (name, seconds) from 'demonstrator'
+    selection: SelectionConfig | None = None  # checkpoint selection; None: the last policy ships
 
     def demo_config(self) -> Any:
         """The demonstrator settings of this skill's synthetic demos and reference clips."""
@@ -224,4 +238,5 @@ def load_skill_spec(path: str | Path) -> SkillSpec:
         source=path.resolve(),
         raw=raw,
         demo_timing=tuple((k, float(v)) for k, v in s.demonstrator.model_dump().items() if v is not None),
+        selection=SelectionConfig(**s.selection.model_dump()) if s.selection is not None else None,
     )

@@ -27,6 +27,14 @@ from workers.training.checkpoint import (
 from workers.training.discriminator import DiscriminatorTrainer
 from workers.training.gail import DiscriminatorUpdateCallback, EpisodeStatsCallback, GAILRewardWrapper
 from workers.training.model_folder import save_model_folder
+from workers.training.selection import (
+    SelectionConfig,
+    choose,
+    list_candidates,
+    save_candidate,
+    score_results,
+    summary,
+)
 from workers.training.session import TrainRequest, TrainSession
 from workers.training.threaded_vec import make_vec_env
 
@@ -97,9 +105,9 @@ def _save_checkpoint(sess: TrainSession, ck: CheckpointDir) -> Path:
     return ck.commit(tmp, int(sess.model.num_timesteps))
 
 
-def _load_checkpoint(sess: TrainSession, path: Path) -> None:
+def _load_weights(sess: TrainSession, path: Path) -> None:
+    """Policy, observation normaliser and discriminator weights (what :func:`save_weights` writes)."""
     sess.model.policy.load_state_dict(load_tensors(path / "policy.safetensors"))
-    sess.model.policy.optimizer.load_state_dict(load_torch_state(path / "policy_optim.pt"))
     norm = load_tensors(path / "obs_norm.safetensors")
     obs_rms = _obs_rms(sess.venv)
     obs_rms.mean = norm["mean"].double().numpy()
@@ -107,6 +115,12 @@ def _load_checkpoint(sess: TrainSession, path: Path) -> None:
     obs_rms.count = float(norm["count"][0])
     if sess.disc is not None:
         sess.disc.disc.load_state_dict(load_tensors(path / "discriminator.safetensors"))
+
+
+def _load_checkpoint(sess: TrainSession, path: Path) -> None:
+    _load_weights(sess, path)
+    sess.model.policy.optimizer.load_state_dict(load_torch_state(path / "policy_optim.pt"))
+    if sess.disc is not None:
         sess.disc.opt.load_state_dict(load_torch_state(path / "disc_optim.pt"))
     import json
 
@@ -142,10 +156,15 @@ class _RunCallback(BaseCallback):
     """Progress bar, learning-curve rows, wall clock and periodic checkpoints (after D's update)."""
 
     def __init__(self, sess: TrainSession, stats: EpisodeStatsCallback, disc_cb: DiscriminatorUpdateCallback | None,
-                 ck: CheckpointDir, every: int, total: int, progress: bool) -> None:
+                 ck: CheckpointDir, every: int, total: int, progress: bool, root: Path,
+                 select: SelectionConfig | None = None) -> None:
         super().__init__()
         self.sess, self.stats, self.disc_cb, self.ck, self.every, self.total = sess, stats, disc_cb, ck, every, total
+        self.root, self.select = root, select
         self._last_ck = sess.model.num_timesteps
+        if select is not None:  # a resumed run goes on from its last candidate
+            kept = [step for step, _ in list_candidates(root)]
+            self._next_cand = max(select.first_step(total), kept[-1] + select.every if kept else 0)
         self._t = time.time()
         self._bar = None
         if progress:
@@ -178,6 +197,9 @@ class _RunCallback(BaseCallback):
         if n - self._last_ck >= self.every:
             _save_checkpoint(self.sess, self.ck)
             self._last_ck = n
+        if self.select is not None and n >= self._next_cand and n < self.total:  # the last one comes after learn()
+            save_candidate(self.root, n, lambda d: save_weights(d, self.sess))
+            self._next_cand = n + self.select.every
 
     def close(self) -> None:
         if self._bar is not None:
@@ -226,7 +248,9 @@ def train(req: TrainRequest) -> Path:
     if req.preset.method != "bc":
         stats = EpisodeStatsCallback()
         disc_cb = DiscriminatorUpdateCallback(sess.wrapper) if sess.wrapper is not None else None
-        run_cb = _RunCallback(sess, stats, disc_cb, ck, req.preset.checkpoint_every, req.steps, req.progress)
+        select = getattr(req.spec, "selection", None)
+        run_cb = _RunCallback(sess, stats, disc_cb, ck, req.preset.checkpoint_every, req.steps, req.progress,
+                              req.out, select)
         phases = ThreadPhaseCallback(req.preset.torch_threads, req.preset.update_threads)
         cbs: list[BaseCallback] = [c for c in (phases, disc_cb, stats, run_cb) if c is not None]
         remaining = req.steps - sess.model.num_timesteps
@@ -238,5 +262,41 @@ def train(req: TrainRequest) -> Path:
             run_cb.close()
             torch.set_num_threads(req.preset.torch_threads)
         _save_checkpoint(sess, ck)
+        if select is not None:
+            save_candidate(req.out, int(sess.model.num_timesteps), lambda d: save_weights(d, sess))
+            _select(req, sess, select)
     save_model_folder(req, sess)
     return req.out
+
+
+def _select(req: TrainRequest, sess: TrainSession, cfg: SelectionConfig) -> None:
+    """Score every candidate on the validation episodes and load the chosen one's weights into ``sess``
+    (what the model folder then holds); the record goes to training.json's ``selection``."""
+    cands = list_candidates(req.out)
+    n_h = cfg.bins
+    bar = None
+    if req.progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(cands) * n_h * cfg.episodes, unit="episodes", file=sys.stderr, dynamic_ncols=True,
+                   desc=f"selecting among {len(cands)} candidates")
+    t0 = time.time()
+    torch.set_num_threads(1)  # one episode's batch-1 forward: more threads only add overhead
+    scores = []
+    heights = np.zeros(0)
+    try:
+        for step, path in cands:
+            heights, success, fell = sess.adapter.validate(path, req.preset, cfg, bar.update if bar else None)
+            scores.append(score_results(step, heights, success, fell))
+            if bar is not None:
+                bar.set_postfix({"step": step, "min": f"{scores[-1].min_success:.2f}",
+                                 "mean": f"{scores[-1].mean_success:.3f}"})
+    finally:
+        if bar is not None:
+            bar.close()
+        torch.set_num_threads(req.preset.torch_threads)
+    chosen = choose(scores)
+    _load_weights(sess, dict(cands)[chosen.step])
+    sess.selection = summary(cfg, heights, scores, chosen, time.time() - t0)
+    print(f"selected the candidate at {chosen.step} samples: lowest validation success {chosen.min_success:.2f} "
+          f"({chosen.worst_height_m:.2f} m), mean {chosen.mean_success:.3f}", file=sys.stderr)
