@@ -27,7 +27,14 @@ class WalkAdapter(TrainingAdapter):
         self.spec = spec
         self.clips = [c for p in spec.clip_paths for c in _load_clips(p)]
         command = spec.env.command
-        if command.reference == "planned_cycle":  # the reference and its start states from the planned walk
+        self.cycle: Any
+        if command.reference == "planned_family":  # planned steps chosen one at a time; every start is standing
+            from workers.locomotion.stepping import build_family
+
+            self.cycle = build_family(command.planned_step_m, command.planned_step_s, command.planned_pelvis_z,
+                                      start_steps=command.stepper.start_steps)
+            self.starts = None
+        elif command.reference == "planned_cycle":  # the reference and its start states from the planned walk
             from workers.locomotion.planned import PlannedGaitConfig, planned_cycle
 
             self.cycle, self.starts = planned_cycle(PlannedGaitConfig(
@@ -97,8 +104,14 @@ class WalkAdapter(TrainingAdapter):
         return d
 
     def save_artifacts(self, out: Path) -> list[str]:
-        """The fitted gait cycle (the residual policy's kinematic reference) as ``gait_cycle.npz``."""
+        """The fitted gait cycle (the residual policy's kinematic reference) as ``gait_cycle.npz``, or the
+        planned step family as ``step_family.npz``."""
         from workers.atomic import save_npz
+        from workers.locomotion.stepping import StepFamily
+
+        if isinstance(self.cycle, StepFamily):
+            self.cycle.save(out / "step_family.npz")
+            return ["step_family.npz"]
 
         extra = {} if self.cycle.stand is None else {"stand": self.cycle.stand}
         save_npz(out / "gait_cycle.npz", coeffs=self.cycle.coeffs,

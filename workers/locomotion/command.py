@@ -21,8 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from workers.errors import ConfigError
+from workers.locomotion import stepping
 from workers.locomotion.cycle import GaitCycle
 from workers.locomotion.path_track import cumulative, next_waypoints, point_at, project
+from workers.locomotion.stepping import StepFamily, StepperConfig, StepperState
 
 try:  # the gait moves from workers/locomotion/gait.py to workers/locomotion/gait.py (issue #13)
     from workers.locomotion.gait import GaitConfig, gait_joints
@@ -49,11 +51,14 @@ class CommandConfig:
     lookahead_m: float = 0.6  # carrot point this far ahead of the projection [m]
     window_m: float = 1.5  # forward search window of the path projection [m]
     max_waypoint_m: float = 5.0  # waypoint vectors longer than this are scaled down to it [m]
-    reference: str = "procedural"  # "procedural" gait, "mocap_cycle" (fitted to the clips) or "planned_cycle"
+    # "procedural" gait, "mocap_cycle" (fitted to the clips), "planned_cycle" or "planned_family" (planned steps
+    # chosen one at a time from the body's pose: workers.locomotion.stepping)
+    reference: str = "procedural"
     planned_step_m: float = 0.3  # planned_cycle: step length of the planned walk [m] (workers.locomotion.planned)
     planned_step_s: float = 0.5  # planned_cycle: duration of one step [s]
     planned_pelvis_z: float = 0.90  # planned_cycle: pelvis height [m]
     gait: GaitConfig = GaitConfig()  # the procedural gait (hip, knee, arm amplitudes)
+    stepper: StepperConfig = StepperConfig()  # planned_family: how the next step is chosen
 
 
 @dataclass
@@ -67,6 +72,7 @@ class CommandState:
     v_ref: float = 0.0  # reference speed [m/s]
     phase: float = 0.0  # gait phase [rad]
     v_path: float = 0.0  # the speed the path asks, ramped like v_ref but not slowed for facing away [m/s]
+    stepper: StepperState | None = None  # planned_family: the step chooser's state (made on first use)
 
     @staticmethod
     def start(points: np.ndarray) -> CommandState:
@@ -120,10 +126,29 @@ def target_speed(st: CommandState, yaw: float, cfg: CommandConfig, facing: bool 
     return max(v, 0.0) if remaining > cfg.stop_m else 0.0
 
 
-def advance(st: CommandState, xy: np.ndarray, yaw: float, dt: float, cfg: CommandConfig) -> None:
-    """Update ``st`` for a body at ``xy`` [m] facing ``yaw`` [rad] after a control step of ``dt`` [s]."""
+def _stepper(st: CommandState) -> StepperState:
+    if st.stepper is None:
+        st.stepper = StepperState()
+    return st.stepper
+
+
+def advance(st: CommandState, xy: np.ndarray, yaw: float, dt: float, cfg: CommandConfig,
+            family: StepFamily | None = None) -> None:
+    """Update ``st`` for a body at ``xy`` [m] facing ``yaw`` [rad] after a control step of ``dt`` [s]
+    (``family``: the planned steps of reference ``planned_family``)."""
     p = project(st.points, st.s_vertex, np.asarray(xy, dtype=np.float64), st.s, cfg.window_m)
     st.s, st.lateral = max(st.s, p.s), p.lateral
+    if cfg.reference == "planned_family":
+        if family is None:
+            raise ConfigError("command.reference is 'planned_family' but no step family was given; build one with "
+                              "workers.locomotion.stepping.build_family()")
+        stp = _stepper(st)
+        stepping.advance(stp, family, cfg.stepper, st.points, st.s_vertex, st.s, np.asarray(xy, np.float64), yaw)
+        st.v_ref = stepping.speed(stp, family)
+        st.phase = family.phase_at(stp.k + 1)
+        v_p = target_speed(st, yaw, cfg, facing=False)
+        st.v_path = max(st.v_path + min(max(v_p - st.v_path, -2.0 * cfg.decel_mps2 * dt), cfg.accel_mps2 * dt), 0.0)
+        return
     v_t = target_speed(st, yaw, cfg)
     st.v_ref += min(max(v_t - st.v_ref, -2.0 * cfg.decel_mps2 * dt), cfg.accel_mps2 * dt)
     st.v_ref = max(st.v_ref, 0.0)
@@ -152,13 +177,19 @@ def features(st: CommandState, xy: np.ndarray, yaw: float, cfg: CommandConfig) -
     return out
 
 
-def reference_joints(st: CommandState, cfg: CommandConfig, cycle: GaitCycle | None = None) -> np.ndarray:
+def reference_joints(st: CommandState, cfg: CommandConfig, cycle: GaitCycle | StepFamily | None = None) -> np.ndarray:
     """Kinematic reference joints (NUM_JOINTS,) [rad]: the gait at ``st.phase`` (the procedural gait, or
     ``cycle`` when ``cfg.reference`` is "mocap_cycle" or "planned_cycle"), blended toward standing (zeros,
-    or the cycle's ``stand`` targets) by the reference speed."""
+    or the cycle's ``stand`` targets) by the reference speed; for "planned_family" the planned step of the
+    step chooser (``cycle`` is then the :class:`~workers.locomotion.stepping.StepFamily`)."""
+    if cfg.reference == "planned_family":
+        if not isinstance(cycle, StepFamily):
+            raise ConfigError("command.reference is 'planned_family' but no step family was given; build one with "
+                              "workers.locomotion.stepping.build_family()")
+        return stepping.targets(_stepper(st), cycle, cfg.stepper)
     alpha = min(1.0, st.v_ref / cfg.speed_mps)
     if cfg.reference in ("mocap_cycle", "planned_cycle"):
-        if cycle is None:
+        if not isinstance(cycle, GaitCycle):
             raise ConfigError(f"command.reference is {cfg.reference!r} but no gait cycle was given; fit one with "
                               "workers.locomotion.cycle.fit_cycle(clips) or workers.locomotion.planned.planned_cycle(), "
                               "or use reference 'procedural'")

@@ -31,6 +31,7 @@ from workers.locomotion import command as cmd
 from workers.locomotion.command import COMMAND_DIM, CommandState
 from workers.locomotion.cycle import GaitCycle
 from workers.locomotion.spec import env_config_from_dict
+from workers.locomotion.stepping import StepFamily
 from workers.locomotion.walk_env import WALK_OBS_DIM, WalkEnv, WalkEnvConfig, pd_targets
 from workers.observation import MOTION_DIM
 from workers.training import load_tensors, verify_manifest
@@ -54,7 +55,7 @@ class WalkSkill:
     obs_mean: np.ndarray  # (WALK_OBS_DIM,)
     obs_std: np.ndarray  # (WALK_OBS_DIM,)
     env_config: WalkEnvConfig
-    cycle: GaitCycle
+    cycle: GaitCycle | StepFamily  # the reference: a gait cycle, or the planned step family
     training: dict[str, Any] = field(default_factory=dict)
 
     @staticmethod
@@ -63,16 +64,25 @@ class WalkSkill:
         if not folder.is_dir():
             raise ModelFileError(f"{folder}: no such model folder; train one with "
                                  "`site-abs train workers/skill_specs/walk.yaml --out {folder}`")
-        verify_manifest(folder, ["policy.safetensors", "obs_norm.safetensors", "training.json", "gait_cycle.npz"])
+        family = (folder / "step_family.npz").exists()
+        ref_file = "step_family.npz" if family else "gait_cycle.npz"
+        verify_manifest(folder, ["policy.safetensors", "obs_norm.safetensors", "training.json", ref_file])
+        cycle: GaitCycle | StepFamily
         try:
             training = json.loads((folder / "training.json").read_text())
             env_config = env_config_from_dict(training["env"])
-            with np.load(folder / "gait_cycle.npz", allow_pickle=False) as z:
-                cycle = GaitCycle(z["coeffs"], float(z["period_s"]), float(z["speed_mps"]),
-                                  z["stand"] if "stand" in z.files else None)
+            if family:
+                cycle = StepFamily.load(folder / ref_file)
+            else:
+                with np.load(folder / ref_file, allow_pickle=False) as z:
+                    cycle = GaitCycle(z["coeffs"], float(z["period_s"]), float(z["speed_mps"]),
+                                      z["stand"] if "stand" in z.files else None)
         except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise ModelFileError(f"{folder}: training.json or gait_cycle.npz unreadable ({type(exc).__name__}: "
+            raise ModelFileError(f"{folder}: training.json or {ref_file} unreadable ({type(exc).__name__}: "
                                  f"{exc}); re-train the walk or restore the folder") from exc
+        if (env_config.command.reference == "planned_family") != family:
+            raise ModelFileError(f"{folder}: training.json's command.reference is {env_config.command.reference!r} "
+                                 f"but the folder holds {ref_file}; re-train the walk or restore the folder")
         layers, mean, std = WalkSkill.load_actor(folder)
         return WalkSkill(folder, layers, mean, std, env_config, cycle, training)
 
@@ -143,12 +153,13 @@ class WalkController:
     def observations(self, motion: np.ndarray, root_xy: np.ndarray, yaw: np.ndarray) -> np.ndarray:
         """Policy observations (N, WALK_OBS_DIM) after advancing every active worker's command state."""
         c = self.skill.env_config
+        family = self.skill.cycle if isinstance(self.skill.cycle, StepFamily) else None
         obs = np.zeros((self.n, WALK_OBS_DIM), dtype=np.float32)
         obs[:, COMMAND_DIM:] = motion[:, :MOTION_DIM]
         for i, st in enumerate(self.states):
             if st is None:
                 continue
-            cmd.advance(st, root_xy[i], float(yaw[i]), c.control_dt, c.command)
+            cmd.advance(st, root_xy[i], float(yaw[i]), c.control_dt, c.command, family)
             obs[i, :COMMAND_DIM] = cmd.features(st, root_xy[i], float(yaw[i]), c.command)
         return obs
 

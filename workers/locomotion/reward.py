@@ -37,6 +37,10 @@ class WalkRewardConfig:
     # away from the path, so a policy that keeps facing away keeps its target at 0.3 × speed: run 4 learned
     # exactly that, models/walk/NOTES.md); "path", the speed the path asks (corners and the goal only).
     speed_target: Literal["reference", "path"] = "reference"
+    # Share for turning at the reference's yaw rate (the planned steps' turn per step time; gated like heading):
+    # a turn in place has no velocity to reward, and the heading kernel is ~0 beyond 90° of error.
+    w_turn: float = 0.0
+    turn_sigma: float = 0.5  # yaw-rate error at which the turn kernel is e^-1 [rad/s]
 
     @property
     def w_imitation(self) -> float:
@@ -44,13 +48,15 @@ class WalkRewardConfig:
 
 
 def walk_reward_terms(v_err: float, heading_err: float, lateral: float, goal_dist: float, speed: float,
-                      tilt: float, cfg: WalkRewardConfig, pose_rms: float = 0.0) -> dict[str, float]:
+                      tilt: float, cfg: WalkRewardConfig, pose_rms: float = 0.0,
+                      yaw_rate_err: float = 0.0) -> dict[str, float]:
     """Weighted task terms (sum = the env's reward before imitation).
 
     ``v_err``: |planar root velocity − desired velocity| [m/s]; ``heading_err`` [rad]; ``lateral``:
     distance from the path [m]; ``goal_dist``: planar distance to the goal [m]; ``speed``: planar root
     speed [m/s]; ``tilt``: angle of the pelvis z axis from vertical [rad]; ``pose_rms``: RMS difference of
-    the joints from the kinematic reference [rad] (the ``pose`` term appears only when ``w_pose`` > 0).
+    the joints from the kinematic reference [rad] (the ``pose`` term appears only when ``w_pose`` > 0);
+    ``yaw_rate_err``: body yaw rate − the reference's [rad/s] (the ``turn`` term, only when ``w_turn`` > 0).
     """
     w = cfg.w_task
     at_goal = goal_dist < cfg.goal_m
@@ -65,4 +71,6 @@ def walk_reward_terms(v_err: float, heading_err: float, lateral: float, goal_dis
     }
     if cfg.w_pose > 0.0:
         out["pose"] = g * cfg.w_pose * math.exp(-((pose_rms / cfg.pose_sigma) ** 2))
+    if cfg.w_turn > 0.0:
+        out["turn"] = g * cfg.w_turn * math.exp(-((yaw_rate_err / cfg.turn_sigma) ** 2))
     return out

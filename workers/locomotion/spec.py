@@ -14,6 +14,7 @@ from workers.locomotion.assist import AssistConfig
 from workers.locomotion.command import CommandConfig
 from workers.locomotion.course import CourseConfig
 from workers.locomotion.reward import WalkRewardConfig
+from workers.locomotion.stepping import StepperConfig
 from workers.locomotion.walk_env import WalkEnvConfig
 
 
@@ -43,14 +44,25 @@ class _Planned(BaseModel):
     pelvis_z: float = Field(default=0.90, ge=0.7, le=1.0)
 
 
+class _Stepper(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    turn_walk_deg: float = Field(default=math.degrees(0.15), gt=0, le=45)
+    turn_place_deg: float = Field(default=math.degrees(0.3), gt=0, le=45)
+    turn_in_place_deg: float = Field(default=math.degrees(0.6), ge=0, le=180)
+    lookahead_m: float = Field(default=0.45, gt=0, le=5)
+    stop_m: float = Field(default=0.2, gt=0, le=2)
+    start_steps: int = Field(default=2, ge=1, le=8)
+
+
 class _Command(BaseModel):
     model_config = ConfigDict(extra="forbid")
     speed_mps: float = Field(default=1.3, gt=0, le=2.5)
     accel_mps2: float = Field(default=1.2, gt=0)
     decel_mps2: float = Field(default=0.8, gt=0)
     stride_m: float = Field(default=1.3, gt=0)
-    reference: Literal["procedural", "mocap_cycle", "planned_cycle"] = "procedural"
-    planned: _Planned = _Planned()  # planned_cycle: the planned walk (workers.locomotion.planned)
+    reference: Literal["procedural", "mocap_cycle", "planned_cycle", "planned_family"] = "procedural"
+    planned: _Planned = _Planned()  # planned_cycle / planned_family: the planned walk (workers.locomotion.planned)
+    stepper: _Stepper = _Stepper()  # planned_family: how the next step is chosen (workers.locomotion.stepping)
 
 
 class _Reward(BaseModel):
@@ -65,6 +77,16 @@ class _Reward(BaseModel):
     composition: Literal["sum", "gated"] = "sum"
     velocity_sigma: float = Field(default=0.35, gt=0, le=2)  # velocity error at which its kernel is e^-1 [m/s]
     speed_target: Literal["reference", "path"] = "reference"  # the velocity target's speed (WalkRewardConfig)
+    w_turn: float = Field(default=0.0, ge=0)  # turning at the reference's yaw rate (WalkRewardConfig)
+    turn_sigma: float = Field(default=0.5, gt=0, le=5)  # [rad/s]
+
+
+class _TimeLimit(BaseModel):
+    """An episode ends after path length / speed_mps + slack_s."""
+
+    model_config = ConfigDict(extra="forbid")
+    speed_mps: float = Field(default=0.6, gt=0, le=3)
+    slack_s: float = Field(default=8.0, ge=0, le=120)
 
 
 class _Assist(BaseModel):
@@ -96,6 +118,7 @@ class _WalkSpec(BaseModel):
     command: _Command = _Command()
     reward: _Reward = _Reward()
     assist: _Assist = _Assist()
+    time_limit: _TimeLimit = _TimeLimit()
     demonstrations: _Demos
     preset: str = "fast8"
 
@@ -154,12 +177,20 @@ def walk_env_config(s: _WalkSpec) -> WalkEnvConfig:
         command=CommandConfig(speed_mps=s.command.speed_mps, accel_mps2=s.command.accel_mps2,
                               decel_mps2=s.command.decel_mps2, stride_m=s.command.stride_m,
                               reference=s.command.reference, planned_step_m=s.command.planned.step_m,
-                              planned_step_s=s.command.planned.step_s, planned_pelvis_z=s.command.planned.pelvis_z),
+                              planned_step_s=s.command.planned.step_s, planned_pelvis_z=s.command.planned.pelvis_z,
+                              stepper=StepperConfig(
+                                  turn_walk_rad=math.radians(s.command.stepper.turn_walk_deg),
+                                  turn_place_rad=math.radians(s.command.stepper.turn_place_deg),
+                                  turn_in_place_rad=math.radians(s.command.stepper.turn_in_place_deg),
+                                  lookahead_m=s.command.stepper.lookahead_m, stop_m=s.command.stepper.stop_m,
+                                  start_steps=s.command.stepper.start_steps)),
         reward=WalkRewardConfig(w_task=s.reward.w_task, w_velocity=s.reward.w_velocity,
                                 w_heading=s.reward.w_heading, w_lateral=s.reward.w_lateral,
                                 w_goal=s.reward.w_goal, w_upright=s.reward.w_upright, w_pose=s.reward.w_pose,
                                 composition=s.reward.composition, velocity_sigma=s.reward.velocity_sigma,
-                                speed_target=s.reward.speed_target),
+                                speed_target=s.reward.speed_target, w_turn=s.reward.w_turn,
+                                turn_sigma=s.reward.turn_sigma),
+        time_limit_speed=s.time_limit.speed_mps, time_slack_s=s.time_limit.slack_s,
     )
 
 
@@ -171,7 +202,8 @@ def env_config_from_dict(d: dict[str, Any]) -> WalkEnvConfig:
     c = dict(d.pop("command"))
     from workers.locomotion.command import GaitConfig
 
-    command = CommandConfig(**{**c, "gait": GaitConfig(**c.pop("gait"))})
+    stepper = StepperConfig(**c.pop("stepper", {}))  # absent before session 12: the defaults
+    command = CommandConfig(**{**c, "gait": GaitConfig(**c.pop("gait")), "stepper": stepper})
     reward = WalkRewardConfig(**d.pop("reward"))
     assist = AssistConfig(**d.pop("assist", {}))
     return WalkEnvConfig(**d, course=course, command=command, reward=reward, assist=assist)

@@ -31,12 +31,14 @@ from workers.body import (
     load_model,
 )
 from workers.locomotion import command as cmd
+from workers.locomotion import stepping
 from workers.locomotion.assist import AssistConfig, AssistCurriculum, assist_wrench
 from workers.locomotion.command import COMMAND_DIM, CommandConfig, CommandState
 from workers.locomotion.course import Course, CourseConfig, random_course
 from workers.locomotion.cycle import GaitCycle
 from workers.locomotion.reward import WalkRewardConfig, walk_reward_terms
 from workers.locomotion.rsi import StartStates
+from workers.locomotion.stepping import StepFamily
 from workers.observation import MOTION_DIM, motion_features
 
 ActionMode = Literal["absolute", "residual"]
@@ -95,7 +97,7 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, config: WalkEnvConfig | None = None, cycle: GaitCycle | None = None,
+    def __init__(self, config: WalkEnvConfig | None = None, cycle: GaitCycle | StepFamily | None = None,
                  starts: StartStates | None = None, curriculum: AssistCurriculum | None = None) -> None:
         self.cfg = config or WalkEnvConfig()
         adaptive = self.cfg.assist.schedule == "adaptive"
@@ -140,6 +142,10 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
         self.data.qpos[:3] = (x, y, self.model.qpos0[2])
         self.data.qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
         self.data.ctrl[self.idx.ctrl] = np.clip(0.0, self._ranges[:, 0], self._ranges[:, 1])
+        if isinstance(self.cycle, StepFamily):  # the planned walk starts from its own standing pose
+            self.data.qpos[2] = self.cycle.stand_qpos[2]
+            self.data.qpos[7:] = self.cycle.stand_qpos[7:]
+            self.data.ctrl[self.idx.ctrl] = np.clip(self.cycle.stand, self._ranges[:, 0], self._ranges[:, 1])
         rsi = self.starts is not None and len(self.starts) > 0 and bool(options.get(
             "rsi", self.np_random.random() < self.cfg.rsi_prob))
         if rsi:
@@ -147,6 +153,7 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
         mujoco.mj_forward(self.model, self.data)
         self._ref = cmd.reference_joints(self.state, self.cfg.command, self.cycle)
         self.t = 0.0
+        self._yaw = self.course.start_yaw
         self._still_s = 0.0
         self._t_limit = self.course.length / self.cfg.time_limit_speed + self.cfg.time_slack_s
         self._leader_s = 0.0
@@ -197,7 +204,7 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
         unstable = not math.isfinite(float(qpos @ qpos)) or float(np.abs(qvel).max()) > 200.0
         xy, yaw = self.root_xy_yaw() if not unstable else (np.zeros(2), 0.0)
         st = self.state
-        cmd.advance(st, xy, yaw, c.control_dt, c.command)
+        cmd.advance(st, xy, yaw, c.control_dt, c.command, self.cycle if isinstance(self.cycle, StepFamily) else None)
         self._ref = cmd.reference_joints(st, c.command, self.cycle)  # this step's end = the next step's start
         pose_rms = 0.0
         if c.reward.w_pose > 0.0 and not unstable:
@@ -214,8 +221,16 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
         near_end = st.s > st.length - c.reward.goal_m - 0.3  # not a loop's early pass near the goal
         zz = float(self.data.xmat[self.idx.root_body][8]) if not unstable else 1.0  # pelvis z axis · world z
         tilt = math.acos(min(1.0, max(-1.0, zz)))
+        yaw_rate_err = 0.0
+        if c.reward.w_turn > 0.0:
+            rate = _wrap(yaw - self._yaw) / c.control_dt if not unstable else 0.0
+            ref_rate = 0.0
+            if isinstance(self.cycle, StepFamily) and st.stepper is not None and not st.stepper.stopped:
+                ref_rate = stepping.step_params(st.stepper, self.cycle)[1] / self.cycle.step_s
+            yaw_rate_err = rate - ref_rate
+        self._yaw = yaw
         terms = walk_reward_terms(float(np.hypot(*(v_xy - v_des))), heading_err, st.lateral,
-                                  goal_dist if near_end else math.inf, speed, tilt, c.reward, pose_rms)
+                                  goal_dist if near_end else math.inf, speed, tilt, c.reward, pose_rms, yaw_rate_err)
         if c.assist.active:
             terms["assist"] = -c.reward.w_task * c.assist.w_penalty * assist_frac
         reward = float(sum(terms.values()))

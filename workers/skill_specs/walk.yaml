@@ -1,13 +1,17 @@
 # Learned walking: follow the next one or two path waypoints (body heading frame), stop at the goal.
-# Residual PD targets on a dynamically planned gait cycle (workers/locomotion/planned.py: ZMP preview control,
-# whole-body IK, an inverse-dynamics feed-forward on the PD targets; session 9), task reward (velocity toward the
-# path's carrot point, heading, lateral deviation, standing still at the goal, upright pelvis, tracking the
-# planned reference) plus the discriminator's imitation reward on motion features of real CMU walking.
-# Why this reference (models/walk/NOTES.md): with zero residual the CMU-fitted cycle falls after 0.9-1.5 s and
-# three training runs (0.8-3 M samples, with and without root assistance) never walked unassisted; the planned
-# cycle of 0.3 m / 0.5 s steps, looped open loop, walks 4-5 m in 8-9 s, and in this env on a straight 12 m
-# course it stands 3.8-8.1 s (6 episodes). Its speed (0.6 m/s) is below the bar's 0.9-1.5 m/s: the first goal is
-# a walk that does not fall; faster planned cycles fall sooner open loop (0.35 m steps: 2.8-3.2 s).
+# Residual PD targets on planned steps chosen one at a time (workers/locomotion/stepping.py, session 12): a
+# family of steady planned cycles (ZMP preview control, whole-body IK, inverse-dynamics feed-forward;
+# workers/locomotion/planned.py) over step length 0 / 0.15 / 0.3 m and heading change -0.3..0.3 rad per
+# 0.5 s step, entered through the plan's own start from standing and left through its own stop; each step's
+# length and turn are chosen from the body's pose and the path (turn in place when facing away). Task reward
+# (velocity toward the path's carrot point at the planned speed, heading, turning at the planned yaw rate,
+# lateral deviation, standing still at the goal, upright pelvis, tracking the reference) plus the
+# discriminator's imitation reward on motion features of real CMU walking.
+# Why this reference (models/walk/NOTES.md): with zero residual, on 40 evaluation courses from standing, the
+# single planned cycle of sessions 9-11 (blended in by the reference speed, no turning) stands a median 1.5 s;
+# the planned steps stand 5.6 s, turn in place as planned (255 of 258 degrees open loop) and stop. Run 5 with
+# the single cycle: 124 of 200 evaluation courses fell within 3 s of a standing start turned off the path.
+# Its speed (0.6 m/s) is below the bar's 0.9-1.5 m/s: the first goal is a walk that does not fall.
 #
 # Demonstration clips, imported with
 #   site-abs import-bvh FILE.bvh --map cmu --skill walk --out models/walk/demos/{train,held_out}/NAME.npz
@@ -15,22 +19,29 @@
 # was created with funding from NSF EIA-0196217. (BVH conversion: B. Hahne / cmuconvert.)
 name: walk
 task: walk
-action_mode: residual      # residual on the planned cycle
+action_mode: residual      # residual on the planned steps
 residual: {arms: 0.2, trunk: 0.15, legs: 0.25, ankles: 0.2}   # [rad per unit action]; smaller than on the
                            # kinematic cycles (0.3/0.2/0.35/0.3): the reference already walks
 course: {length_m: [2.0, 12.0], waypoints: [1, 4], max_turn_deg: 180, start_heading_deg: 180,
-         easy_share: 0.5, easy_turn_deg: 30, easy_heading_deg: 20}
-                           # easy_share (training only; evaluation draws the full courses): half the training
-                           # courses nearly straight, started facing along the path. Run 4 trained on the full
-                           # distribution only and never learned to walk at the reference's speed
-command: {speed_mps: 0.6, accel_mps2: 1.2, decel_mps2: 0.8, stride_m: 0.6, reference: planned_cycle,
-          planned: {step_m: 0.3, step_s: 0.5, pelvis_z: 0.90}}   # stride = two planned steps
+         easy_share: 0.25, easy_turn_deg: 30, easy_heading_deg: 20}
+                           # easy_share (training only; evaluation draws the full courses): a quarter of the
+                           # training courses nearly straight, started facing along the path (0.5 in run 5; the
+                           # turns are now the reference's, and the full courses are where it turns in place)
+command: {speed_mps: 0.6, accel_mps2: 1.2, decel_mps2: 0.8, stride_m: 0.6, reference: planned_family,
+          planned: {step_m: 0.3, step_s: 0.5, pelvis_z: 0.90},   # the longest planned step; stride = two steps
+          stepper: {turn_walk_deg: 8.6, turn_place_deg: 17.2, turn_in_place_deg: 34.4, lookahead_m: 0.45,
+                    stop_m: 0.2, start_steps: 2}}
+                           # turns per step: 0.15 rad walking, 0.3 rad in place (open loop, zero residual, the planned
+                           # in-place turn of 0.3 rad per step stood 10.3 of 10.3 s); in place above 0.6 rad of error
+time_limit: {speed_mps: 0.5, slack_s: 12.0}   # path length / 0.5 m/s + 12 s: a 180-degree start turn takes 5.5 s,
+                           # the planned start 1.8 s and the stop 2.5 s (8 s before)
 reward: {w_task: 0.8, w_velocity: 0.45, w_heading: 0.2, w_lateral: 0.2, w_goal: 0.15, w_upright: 0.15, w_pose: 0.1,
-         composition: gated, speed_target: path}   # heading, lateral, upright, pose pay only while moving as commanded (run 3
-                               # with "sum" learned to stand still: models/walk/NOTES.md)
-         # speed_target path: the velocity target is the path's speed, not the reference gait's (which slows
-         # to 0.3 x while the body faces away from the path: run 4 kept facing away and shuffled at 0.18 m/s,
-         # matching its target; on a straight course started facing along the path it fell within 2.7 s)
+         w_turn: 0.2, turn_sigma: 0.5, composition: gated, speed_target: reference}
+         # gated: heading, lateral, upright, pose and turn pay only while moving as commanded (run 3 with "sum"
+         # learned to stand still: models/walk/NOTES.md). speed_target reference: the planned steps' speed (0 while
+         # turning in place; run 5 used "path", the path's speed, because the single cycle's reference speed slowed
+         # to 0.3 x while facing away and run 4 kept facing away). w_turn pays turning at the planned yaw rate: a
+         # turn in place has no velocity to reward, and the heading kernel is ~0 beyond 90 degrees of error.
 # No root assistance: the runs that had it (NOTES) walked only while it held them.
 demonstrations:
   clips: [../../models/walk/demos/train]        # relative to this file
