@@ -76,3 +76,15 @@ def test_training_keeps_candidates_and_ships_the_chosen_one(tmp_path: Path, monk
     norm = load_tensors(out / "obs_norm.safetensors")
     assert np.array_equal(norm["mean"], load_tensors(sel.candidate_dir(out, 512) / "obs_norm.safetensors")["mean"])
     assert Skill.load(out).act(np.zeros((1, OBS_DIM), dtype=np.float32)).shape == (1, 28)
+
+
+def test_the_card_says_which_candidate_shipped_and_what_the_last_scored() -> None:
+    from workers.skills.card import _selection_lines
+
+    cands = [dataclasses.asdict(sel.CandidateScore(100, 0.875, 0.97, 0.01, 0.3)),
+             dataclasses.asdict(sel.CandidateScore(200, 0.5, 0.9, 0.1, 0.4))]
+    t = {"selection": sel.summary(sel.SelectionConfig(), np.zeros(16), [sel.CandidateScore(**c) for c in cands],
+                                  sel.CandidateScore(**cands[0]), 12.0)}
+    (line,) = _selection_lines(t)
+    assert "candidate at 100 samples" in line and "0.88 at 0.30 m" in line and "(200) scored 0.50 / 0.900" in line
+    assert _selection_lines({}) == []

@@ -205,6 +205,23 @@ def _mean_of(rows: list[dict[str, Any]], key: str) -> float | None:
     return sum(vals) / len(vals) if vals else None
 
 
+def _selection_lines(t: dict[str, Any]) -> list[str]:
+    """Checkpoint selection (training.json's ``selection``), if the run had one."""
+    sel = t.get("selection")
+    if not sel:
+        return []
+    c = sel["config"]
+    chosen = next(x for x in sel["candidates"] if x["step"] == sel["chosen_step"])
+    last = max(sel["candidates"], key=lambda x: x["step"])
+    return [f"- Checkpoint selection (`workers/training/selection.py`): {len(sel['candidates'])} candidates, one every "
+            f"{c['every']:,} samples from {c['start']:.0%} of the run, each on {c['bins']} validation heights x "
+            f"{c['episodes']} episodes (seed {c['seed']}, not the evaluation's); shipped: the candidate at "
+            f"{chosen['step']:,} samples (lowest validation success {chosen['min_success']:.2f} at "
+            f"{chosen['worst_height_m']:.2f} m, mean {chosen['mean_success']:.3f}); the last policy "
+            f"({last['step']:,}) scored {last['min_success']:.2f} / {last['mean_success']:.3f}; selection took "
+            f"{sel['wall_s']:.0f} s"]
+
+
 def render_card(model: Path, skill: Skill, m: dict[str, Any], dest: Path | None = None) -> str:
     """The card of ``model``, written into ``dest`` (default: the model folder) beside its metrics.json."""
     dest = model if dest is None else dest
@@ -220,7 +237,8 @@ def render_card(model: Path, skill: Skill, m: dict[str, Any], dest: Path | None 
              f"- Command: `{t['command']}`",
              f"- Method: {t['method']}, preset `{t['preset']['name']}`, seed {t['seed']}",
              f"- Samples: {t['samples']:,}; wall-clock {t['wall_clock_s']:.0f} s; samples/s {t['samples_per_s']}",
-             f"- Machine: 2 CPU cores; {_machine(t.get('preset', {}))}", "",
+             f"- Machine: 2 CPU cores; {_machine(t.get('preset', {}))}",
+             *_selection_lines(t), "",
              f"## Results ({m['episodes_per_height']} episodes per height, default start, deterministic policy)", "",
              "| height [m] | success | falls | median completion [s] | demo completion [s] | median min hand dist [m] |",
              "|---|---|---|---|---|---|"]
