@@ -1,13 +1,11 @@
 """Footsteps along a path: turn in place toward it, walk it turning at most a little per step, stop at its end.
 
-The walk's kinematic reference so far was one periodic cycle blended from standing by the reference speed,
-and turning was left to the residual policy. Measured open loop with zero residual
-(``/work``-free probe in ``benchmarks/walk_planned_courses.py``): that cycle, ramped in from standing, falls
-after 1.1 s; the **planned sequence** from standing (the ZMP plan's own start, steps and stop) walks
-2.96 m in 5.9 s, and a planned **turn in place** of 0.3 rad per step stays upright for all 10.3 s and turns
-255° of the 258° planned. So the reference of a course is planned for that course: this module gives the
-footsteps, :func:`workers.locomotion.planned.plan_steps` the ZMP / COM / sole trajectories and
-:func:`workers.locomotion.planned.plan_targets` the PD targets.
+A whole course planned at once: this module gives the footsteps, :func:`workers.locomotion.planned.plan_steps`
+the ZMP / COM / sole trajectories and :func:`workers.locomotion.planned.plan_targets` the PD targets. Played
+open loop with zero residual from standing on 40 evaluation courses it stands a median 7.3 s, against 1.5 s
+for the single planned cycle blended in by the reference speed (``benchmarks/walk_reference_open_loop.py``).
+The trained walk uses the step-at-a-time version of the same plans (:mod:`workers.locomotion.stepping`), which
+corrects each step from the body's pose; this one is the open-loop comparison in that benchmark.
 
 Per step (0.5 s, alternating feet, the right foot first) a walking frame with centre ``c`` and heading ψ
 moves: the heading toward the path point ``lookahead_m`` past ``c``'s projection is compared with ψ; above
