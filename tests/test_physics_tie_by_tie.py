@@ -177,3 +177,42 @@ def test_a_worker_that_never_reaches_its_first_point_is_reseated_not_left_waitin
     incidents = [str(e.detail) for e in run.events if e.kind == "incident"]
     assert any(d.startswith("stall:") and "progress 0.00" in d for d in incidents), incidents
     assert any(d.startswith("timeout") for d in incidents), incidents
+
+
+def test_the_site_world_starts_a_tie_job_as_the_skill_env_starts_an_episode(reach_model: Path) -> None:
+    """From the same start (placement noise off), the site world and the skill env give the same observations
+    step by step: the executor places the body moving with the reference's velocity, as the env does. Placed
+    at rest, a policy trained in the env fell far more often on the site (session 12, NOTES)."""
+    import mujoco
+
+    from site_abs.executors.physics.calibrate import patch_area
+    from site_abs.executors.physics.tying import TieJob, obs_array, tie_obs
+    from workers.body import joint_ranges
+    from workers.observation import OBS_DIM
+    from workers.tasks import WorkArea
+    from workers.world import SiteWorld, WorldConfig
+
+    sk = Skill.load(reach_model)
+    cfg, h = sk.env_config, 0.3
+    env = sk.make_env(start_noise_m=0.0, start_yaw_noise=0.0)
+    obs_e, _ = env.reset(seed=1, options={"height": h, "rsi": False, "ties": 4, "spacing": 0.15, "cycle_s": 1.0})
+    assert float(np.abs(env.data.qvel).max()) > 0.1  # the env's episode starts moving
+    x, y = 2.0, 1.0
+    world = SiteWorld(WorldConfig(
+        n_workers=1, areas=(WorkArea((x, y, h), cfg.area_half_size, work_s=math.inf),), spawn=((x - 1.0, y, 0.0),),
+        physics_dt=cfg.control_dt / cfg.substeps, substeps=cfg.substeps, max_cycles=2**62, terminate_on_fall=False,
+        spawn_pos_noise_m=0.0, spawn_yaw_noise_rad=0.0, joint_noise_rad=0.0))
+    world.reset(seed=0)
+    job = TieJob.make("w0", 0, sk, 0, (x, y, h), 0.0, cfg.work_s, patch_area(sk, h))
+    job.place(world, None)
+    obs_s = obs_array(world, world.observe(), np.zeros((1, OBS_DIM)))
+    tie_obs(world, [job], obs_s)
+    ranges = joint_ranges()
+    for k in range(30):
+        assert np.abs(obs_s[0] - obs_e).max() < 1e-3, f"step {k}"
+        a = sk.act(obs_e[None])[0]
+        obs_e, *_ = env.step(a)
+        o, _, _, _, infos = world.step({"w0": job.targets_action(a.astype(np.float64), ranges, world)})
+        job.after_step(world, world.config.control_dt, bool(infos["w0"]["in_area"]), float(infos["w0"]["progress"]))
+        obs_s = obs_array(world, o, obs_s)
+        tie_obs(world, [job], obs_s)

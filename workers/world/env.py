@@ -241,10 +241,11 @@ class SiteWorld(ParallelEnv):  # type: ignore[misc]
         """Put ``agent`` in the default standing pose at (x, y) [m] facing ``yaw`` [rad], at rest."""
         self.set_pose(agent, standing_qpos(x, y, yaw, np.zeros(NUM_JOINTS)))
 
-    def set_pose(self, agent: str, qpos: np.ndarray) -> None:
-        """Set ``agent``'s 35 coordinates (root pos, root quat w-x-y-z, 28 joints [rad]) at rest.
+    def set_pose(self, agent: str, qpos: np.ndarray, qvel: np.ndarray | None = None) -> None:
+        """Set ``agent``'s 35 coordinates (root pos, root quat w-x-y-z, 28 joints [rad]), at rest or moving with
+        ``qvel`` (34 velocities: root linear [m/s, world], root angular [rad/s, local], joints [rad/s]).
 
-        Velocities are zeroed, the PD targets follow the joints, and the fall flag is cleared; the
+        Velocities are zeroed (or set to ``qvel``), the PD targets follow the joints, and the fall flag is cleared; the
         kinematics are recomputed so observations read right away see the new pose. A terminated agent
         stays terminated (PettingZoo agents are not revived; use ``terminate_on_fall=False`` to recover).
         """
@@ -253,6 +254,11 @@ class SiteWorld(ParallelEnv):  # type: ignore[misc]
         if qpos.shape != (7 + NUM_JOINTS,) or not np.all(np.isfinite(qpos)):
             raise ConfigError(f"set_pose: qpos must be {7 + NUM_JOINTS} finite numbers, got shape {qpos.shape}")
         self._write_pose(i, qpos)
+        if qvel is not None:
+            qvel = np.asarray(qvel, dtype=np.float64)
+            if qvel.shape != (6 + NUM_JOINTS,) or not np.all(np.isfinite(qvel)):
+                raise ConfigError(f"set_pose: qvel must be {6 + NUM_JOINTS} finite numbers, got shape {qvel.shape}")
+            self.data.qvel[self._layout.qvel_adr[i]] = qvel
         self._flags.fallen[i] = False
         mujoco.mj_kinematics(self.model, self.data)
 

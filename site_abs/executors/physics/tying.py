@@ -52,6 +52,12 @@ _N_ERGO = len(EXPOSURE_FIELDS)
 
 
 @functools.cache
+@functools.lru_cache(maxsize=1)
+def _single_model() -> mujoco.MjModel:
+    """One worker alone, loaded once (velocities from pose differences)."""
+    return load_model()
+
+
 def ik_model() -> mujoco.MjModel:
     """One worker alone (the skill env's model): the reach IK works in the reference's frame, not the world."""
     return load_model()
@@ -210,7 +216,17 @@ class TieJob:
             dx, dy = rng.uniform(-cfg.start_noise_m, cfg.start_noise_m, size=2)
             x, y = x + float(dx), y + float(dy)
         self.tau = self.t_start
-        world.set_pose(self.agent, placed_qpos(self.ref, self.tau, (x, y), yaw))
+        q0 = placed_qpos(self.ref, self.tau, (x, y), yaw)
+        # Moving with the reference's velocity at tau, as the skill env starts its episodes. Placed at rest, the
+        # body fell far more often: rebar_tie_points trained with start_noise body, at 0.05 m, with the site's
+        # patch, in the skill env: 32 of 32 with the reference's velocity, 17 of 32 at rest (session 12, NOTES).
+        i0 = self.ref.index(self.tau)
+        qvel = None
+        if i0 + 1 < self.ref.qpos.shape[0]:
+            q1 = placed_qpos(self.ref, (i0 + 1) * self.ref.dt, (x, y), yaw)
+            qvel = np.zeros(6 + NUM_JOINTS)
+            mujoco.mj_differentiatePos(_single_model(), qvel, self.ref.dt, q0, q1)
+        world.set_pose(self.agent, q0, qvel)
         pw = self.points
         if pw is not None:  # a new patch starts its ties; after a fall the patch's ties so far are kept
             if pw.seq is None:
