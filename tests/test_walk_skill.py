@@ -133,12 +133,12 @@ def test_walk_spec_loads_through_the_training_spec_loader() -> None:
     assert spec.task == "walk" and spec.env.command.reference == "planned_family"
     c = spec.env.command
     assert c.stepper.turn_place_rad == pytest.approx(0.3, abs=1e-3) and c.stepper.turn_walk_rad == pytest.approx(0.15, abs=1e-3)
-    assert spec.env.reward.w_turn > 0 and spec.env.reward.speed_target == "reference"
+    assert spec.env.reward.composition == "gated_turn" and spec.env.reward.speed_target == "reference"
     assert spec.env.time_limit_speed == pytest.approx(0.5) and spec.env.time_slack_s == pytest.approx(12.0)
     assert c.stride_m == pytest.approx(2 * c.planned_step_m) and c.speed_mps == pytest.approx(c.planned_step_m / c.planned_step_s)
     assert spec.clip_paths and spec.held_out_paths
     assert not set(spec.clip_paths) & set(spec.held_out_paths)
-    assert spec.env.reward.composition == "gated" and spec.env.reward.velocity_sigma == pytest.approx(0.35)
+    assert spec.env.reward.velocity_sigma == pytest.approx(0.35)
 
 
 def test_walk_spec_errors_name_the_field(tmp_path: Path) -> None:

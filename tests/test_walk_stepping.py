@@ -92,3 +92,15 @@ def test_zero_residual_turns_in_place_toward_the_path_without_falling(family: st
     xy, _ = env.root_xy_yaw()
     assert turned and float(np.hypot(*xy)) < 0.5
     assert any(abs(t) > 0 and s == 0.0 for s, t in env.state.stepper.history)
+
+
+def test_gated_turn_pays_for_turning_as_commanded_not_for_standing() -> None:
+    from workers.locomotion.reward import WalkRewardConfig, walk_reward_terms
+
+    cfg = WalkRewardConfig(composition="gated_turn", turn_sigma=0.3, w_task=0.8)
+    turning = sum(walk_reward_terms(0.0, 2.5, 0.0, math.inf, 0.0, 0.0, cfg, 0.1, yaw_rate_err=0.0).values())
+    standing = sum(walk_reward_terms(0.0, 2.5, 0.0, math.inf, 0.0, 0.0, cfg, 0.1, yaw_rate_err=-0.6).values())
+    assert standing < 0.05 * turning
+    gated = dataclasses.replace(cfg, composition="gated")
+    assert sum(walk_reward_terms(0.0, 2.5, 0.0, math.inf, 0.0, 0.0, gated, 0.1, yaw_rate_err=-0.6).values()) == \
+        pytest.approx(turning)  # what run 6's first attempt learned from: standing paid as much as turning

@@ -31,8 +31,11 @@ class WalkRewardConfig:
     # "sum": the terms add (a body standing still on the path keeps heading, lateral, upright and pose:
     # ~2/3 of the walking reward, and session 9's run learned to stand, models/walk/NOTES.md run 3);
     # "gated": heading, lateral, upright and pose are scaled by the velocity kernel, so they pay only
-    # while the body moves as commanded (standing mid-path earns ~5 % of walking).
-    composition: Literal["sum", "gated"] = "sum"
+    # while the body moves as commanded (standing mid-path earns ~5 % of walking); "gated_turn": as "gated", and
+    # moving as commanded also means turning at the reference's yaw rate: the velocity term and the gate are
+    # both multiplied by the turn kernel. Run 6 with "gated" and a planned turn in place learned to march in place
+    # without turning: its velocity target was 0 there, so standing earned ~0.6 per step for the whole episode.
+    composition: Literal["sum", "gated", "gated_turn"] = "sum"
     # The speed of the velocity target: "reference", the reference gait's speed (slowed while the body faces
     # away from the path, so a policy that keeps facing away keeps its target at 0.3 × speed: run 4 learned
     # exactly that, models/walk/NOTES.md); "path", the speed the path asks (corners and the goal only).
@@ -40,7 +43,7 @@ class WalkRewardConfig:
     # Share for turning at the reference's yaw rate (the planned steps' turn per step time; gated like heading):
     # a turn in place has no velocity to reward, and the heading kernel is ~0 beyond 90° of error.
     w_turn: float = 0.0
-    turn_sigma: float = 0.5  # yaw-rate error at which the turn kernel is e^-1 [rad/s]
+    turn_sigma: float = 0.5  # yaw-rate error at which the turn kernel is e^-1 [rad/s] (rates averaged over a step)
 
     @property
     def w_imitation(self) -> float:
@@ -61,7 +64,9 @@ def walk_reward_terms(v_err: float, heading_err: float, lateral: float, goal_dis
     w = cfg.w_task
     at_goal = goal_dist < cfg.goal_m
     k_v = math.exp(-((v_err / cfg.velocity_sigma) ** 2))
-    g = w * (k_v if cfg.composition == "gated" else 1.0)
+    if cfg.composition == "gated_turn":
+        k_v *= math.exp(-((yaw_rate_err / cfg.turn_sigma) ** 2))
+    g = w * (k_v if cfg.composition in ("gated", "gated_turn") else 1.0)
     out = {
         "velocity": w * cfg.w_velocity * k_v,
         "heading": g * cfg.w_heading * math.exp(-((heading_err / cfg.heading_sigma) ** 2)),

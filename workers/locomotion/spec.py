@@ -74,7 +74,7 @@ class _Reward(BaseModel):
     w_goal: float = Field(default=0.15, ge=0)
     w_upright: float = Field(default=0.0, ge=0)
     w_pose: float = Field(default=0.0, ge=0)
-    composition: Literal["sum", "gated"] = "sum"
+    composition: Literal["sum", "gated", "gated_turn"] = "sum"
     velocity_sigma: float = Field(default=0.35, gt=0, le=2)  # velocity error at which its kernel is e^-1 [m/s]
     speed_target: Literal["reference", "path"] = "reference"  # the velocity target's speed (WalkRewardConfig)
     w_turn: float = Field(default=0.0, ge=0)  # turning at the reference's yaw rate (WalkRewardConfig)

@@ -42,6 +42,7 @@ from workers.locomotion.stepping import StepFamily
 from workers.observation import MOTION_DIM, motion_features
 
 ActionMode = Literal["absolute", "residual"]
+_RATE_WINDOW = 15  # control steps the yaw rates of the turn reward are averaged over (one 0.5 s planned step)
 WALK_OBS_DIM = COMMAND_DIM + MOTION_DIM
 
 
@@ -153,7 +154,8 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
         mujoco.mj_forward(self.model, self.data)
         self._ref = cmd.reference_joints(self.state, self.cfg.command, self.cycle)
         self.t = 0.0
-        self._yaw = self.course.start_yaw
+        self._yaws = [self.course.start_yaw]  # headings of the last control steps (yaw-rate averages)
+        self._ref_turn: list[float] = []  # the reference's yaw rates over the same steps [rad/s]
         self._still_s = 0.0
         self._t_limit = self.course.length / self.cfg.time_limit_speed + self.cfg.time_slack_s
         self._leader_s = 0.0
@@ -222,13 +224,14 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
         zz = float(self.data.xmat[self.idx.root_body][8]) if not unstable else 1.0  # pelvis z axis · world z
         tilt = math.acos(min(1.0, max(-1.0, zz)))
         yaw_rate_err = 0.0
-        if c.reward.w_turn > 0.0:
-            rate = _wrap(yaw - self._yaw) / c.control_dt if not unstable else 0.0
-            ref_rate = 0.0
-            if isinstance(self.cycle, StepFamily) and st.stepper is not None and not st.stepper.stopped:
-                ref_rate = stepping.step_params(st.stepper, self.cycle)[1] / self.cycle.step_s
-            yaw_rate_err = rate - ref_rate
-        self._yaw = yaw
+        if c.reward.w_turn > 0.0 or c.reward.composition == "gated_turn":
+            # Yaw rates averaged over the last step's worth of control steps: the pelvis swings with every step.
+            self._yaws.append(yaw if not unstable else self._yaws[-1])
+            self._ref_turn.append(self._ref_rate(st))
+            del self._yaws[:-_RATE_WINDOW - 1], self._ref_turn[:-_RATE_WINDOW]
+            span = (len(self._yaws) - 1) * c.control_dt
+            rate = _wrap(self._yaws[-1] - self._yaws[0]) / span if span > 0 else 0.0
+            yaw_rate_err = rate - float(np.mean(self._ref_turn))
         terms = walk_reward_terms(float(np.hypot(*(v_xy - v_des))), heading_err, st.lateral,
                                   goal_dist if near_end else math.inf, speed, tilt, c.reward, pose_rms, yaw_rate_err)
         if c.assist.active:
@@ -254,6 +257,12 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
                     self.curriculum.episode_end(terminated)
         obs = self._obs() if not unstable else np.zeros(WALK_OBS_DIM, dtype=np.float32)
         return obs, reward, terminated, truncated, info
+
+    def _ref_rate(self, st: CommandState) -> float:
+        """The reference's planned yaw rate this control step [rad/s] (0 without planned steps)."""
+        if isinstance(self.cycle, StepFamily) and st.stepper is not None and not st.stepper.stopped:
+            return stepping.step_params(st.stepper, self.cycle)[1] / self.cycle.step_s
+        return 0.0
 
     def _apply_assist(self) -> float:
         """Set the assistance wrench on the pelvis for this control step; returns |force| / body weight."""
