@@ -14,6 +14,7 @@ residual_scale_trunk: 0.15
 residual_scale_legs: 0.1
 residual_scale_ankles: 0.05
 start_phase: lower
+start_noise: body
 end_slack_s: 3.0
 reward:
   w_task: 0.8
@@ -69,4 +70,10 @@ height_sampling:
   bin_m: 0.05
   uniform_share: 0.5
   ema: 0.05
+selection:
+  every: 65536
+  start: 0.5
+  bins: 16
+  episodes: 8
+  seed: 30000000
 preset: fast8

@@ -13,6 +13,10 @@ residual_scale_trunk: 0.15
 residual_scale_legs: 0.1
 residual_scale_ankles: 0.05
 start_phase: lower        # episodes start stepped in, at the work position
+start_noise: body         # the start noise moves the body only and leaves the tie points, as the executor's placement
+                          # does ('rigid' moved body and points together: the policy never met an offset from its points).
+                          # Session 12, seeds 0/1/2 with 'body' and selection: 143 / 143 / 135 of 144 site rollouts
+                          # with the placement noise (models/rebar_tie_points/NOTES.md)
 end_slack_s: 3.0          # stand this long after the rise (default 1.5 s): with 1.5 s, policies stood up and toppled
                           # backwards 1-2 s later, mostly after the episode's end (measured at 0.45 m, docs/tie_by_tie.md)
 reward:
@@ -60,4 +64,9 @@ ties: {count: [1, 4], spacing_m: [0.10, 0.20], cycle_s: [0.8, 6.0], reach_tol_m:
 # this command (uniform heights) each failed in another band (0.05-0.10 m, 0.30-0.45 m, 1.50-1.55 m) while
 # finishing >= 0.95 elsewhere (models/rebar_tie_points/NOTES.md).
 height_sampling: {mode: adaptive, bin_m: 0.05, uniform_share: 0.5, ema: 0.05}
+# Checkpoint selection (session 12, workers/training/selection.py): a candidate every 65,536 samples over the
+# second half of the run; the one with the best lowest-height success on 16 x 8 validation episodes (heights and
+# seeds no training or evaluation uses) ships. Session 11: the same runs resumed from 1.5 M to 3.1 M samples fell
+# from 0.990 / 0.981 to 0.934 / 0.801 grid success; the last policy is one draw from a wandering trajectory.
+selection: {every: 65536, start: 0.5, bins: 16, episodes: 8, seed: 30000000}
 preset: fast8
