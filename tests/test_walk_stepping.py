@@ -104,3 +104,12 @@ def test_gated_turn_pays_for_turning_as_commanded_not_for_standing() -> None:
     gated = dataclasses.replace(cfg, composition="gated")
     assert sum(walk_reward_terms(0.0, 2.5, 0.0, math.inf, 0.0, 0.0, gated, 0.1, yaw_rate_err=-0.6).values()) == \
         pytest.approx(turning)  # what run 6's first attempt learned from: standing paid as much as turning
+
+
+def test_the_turn_floor_keeps_a_share_for_surviving_a_turn() -> None:
+    from workers.locomotion.reward import WalkRewardConfig, walk_reward_terms
+
+    cfg = WalkRewardConfig(composition="gated_turn", turn_sigma=0.3, turn_floor=0.3, w_task=0.8)
+    turning = sum(walk_reward_terms(0.0, 2.5, 0.0, math.inf, 0.0, 0.0, cfg, 0.1, yaw_rate_err=0.0).values())
+    standing = sum(walk_reward_terms(0.0, 2.5, 0.0, math.inf, 0.0, 0.0, cfg, 0.1, yaw_rate_err=-3.0).values())
+    assert standing == pytest.approx(0.3 * turning, rel=1e-6)

@@ -44,6 +44,10 @@ class WalkRewardConfig:
     # a turn in place has no velocity to reward, and the heading kernel is ~0 beyond 90° of error.
     w_turn: float = 0.0
     turn_sigma: float = 0.5  # yaw-rate error at which the turn kernel is e^-1 [rad/s] (rates averaged over a step)
+    # gated_turn: the share of the gate kept when the body does not turn at all, (floor + (1 - floor) · k_turn):
+    # a floor of 0 pays nothing once a planned turn starts, so surviving it earned nothing (run 7's first
+    # 1.6 M samples: episodes stayed at 1.6 s, the end of the planned start).
+    turn_floor: float = 0.0
 
     @property
     def w_imitation(self) -> float:
@@ -65,7 +69,7 @@ def walk_reward_terms(v_err: float, heading_err: float, lateral: float, goal_dis
     at_goal = goal_dist < cfg.goal_m
     k_v = math.exp(-((v_err / cfg.velocity_sigma) ** 2))
     if cfg.composition == "gated_turn":
-        k_v *= math.exp(-((yaw_rate_err / cfg.turn_sigma) ** 2))
+        k_v *= cfg.turn_floor + (1.0 - cfg.turn_floor) * math.exp(-((yaw_rate_err / cfg.turn_sigma) ** 2))
     g = w * (k_v if cfg.composition in ("gated", "gated_turn") else 1.0)
     out = {
         "velocity": w * cfg.w_velocity * k_v,

@@ -79,6 +79,7 @@ class _Reward(BaseModel):
     speed_target: Literal["reference", "path"] = "reference"  # the velocity target's speed (WalkRewardConfig)
     w_turn: float = Field(default=0.0, ge=0)  # turning at the reference's yaw rate (WalkRewardConfig)
     turn_sigma: float = Field(default=0.5, gt=0, le=5)  # [rad/s]
+    turn_floor: float = Field(default=0.0, ge=0, le=1)  # gated_turn: the gate's share kept without turning
 
 
 class _TimeLimit(BaseModel):
@@ -189,7 +190,7 @@ def walk_env_config(s: _WalkSpec) -> WalkEnvConfig:
                                 w_goal=s.reward.w_goal, w_upright=s.reward.w_upright, w_pose=s.reward.w_pose,
                                 composition=s.reward.composition, velocity_sigma=s.reward.velocity_sigma,
                                 speed_target=s.reward.speed_target, w_turn=s.reward.w_turn,
-                                turn_sigma=s.reward.turn_sigma),
+                                turn_sigma=s.reward.turn_sigma, turn_floor=s.reward.turn_floor),
         time_limit_speed=s.time_limit.speed_mps, time_slack_s=s.time_limit.slack_s,
     )
 

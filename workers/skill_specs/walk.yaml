@@ -36,13 +36,14 @@ command: {speed_mps: 0.6, accel_mps2: 1.2, decel_mps2: 0.8, stride_m: 0.6, refer
 time_limit: {speed_mps: 0.5, slack_s: 12.0}   # path length / 0.5 m/s + 12 s: a 180-degree start turn takes 5.5 s,
                            # the planned start 1.8 s and the stop 2.5 s (8 s before)
 reward: {w_task: 0.8, w_velocity: 0.45, w_heading: 0.2, w_lateral: 0.2, w_goal: 0.15, w_upright: 0.15, w_pose: 0.1,
-         w_turn: 0.0, turn_sigma: 0.3, composition: gated_turn, speed_target: reference}
+         w_turn: 0.0, turn_sigma: 0.3, turn_floor: 0.3, composition: gated_turn, speed_target: reference}
          # gated_turn: heading, lateral, upright and pose pay only while the body moves as commanded, and moving as
          # commanded means its planar velocity and its yaw rate (averaged over a step) both match the reference:
-         # the velocity term and the gate are multiplied by exp(-(yaw-rate error / 0.3 rad/s)^2). Run 3 with "sum"
+         # the velocity term and the gate are multiplied by 0.3 + 0.7 exp(-(yaw-rate error / 0.3 rad/s)^2). Run 3 with "sum"
          # learned to stand still; run 6's first 2 M samples with "gated" (and a separate turn term) learned to
          # march in place facing away from the path, where the planned turn in place sets the velocity target to 0
-         # (0.6 reward per step for 24 s; models/walk/NOTES.md). speed_target reference: the planned steps' speed
+         # (0.6 reward per step for 24 s); run 7 with no floor (0 + 1 x the kernel) never lived past the planned start,
+         # where not turning earned nothing (models/walk/NOTES.md). speed_target reference: the planned steps' speed
          # (run 5 used "path": its single cycle's reference speed slowed to 0.3 x while facing away, and run 4 kept
          # facing away).
 # No root assistance: the runs that had it (NOTES) walked only while it held them.
