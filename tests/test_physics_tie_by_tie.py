@@ -183,7 +183,6 @@ def test_the_site_world_starts_a_tie_job_as_the_skill_env_starts_an_episode(reac
     """From the same start (placement noise off), the site world and the skill env give the same observations
     step by step: the executor places the body moving with the reference's velocity, as the env does. Placed
     at rest, a policy trained in the env fell far more often on the site (session 12, NOTES)."""
-    import mujoco
 
     from site_abs.executors.physics.calibrate import patch_area
     from site_abs.executors.physics.tying import TieJob, obs_array, tie_obs

@@ -62,7 +62,12 @@ def test_training_keeps_candidates_and_ships_the_chosen_one(tmp_path: Path, monk
     # The chooser is tested above; here the first candidate is taken, so shipping the last one would fail.
     monkeypatch.setattr("workers.training.trainer.choose", lambda scores: scores[0])
     out = tmp_path / "model"
-    train(TrainRequest(spec, preset, steps=2048, seed=0, out=out, progress=False))
+    with pytest.raises(ConfigError, match="field 'selection' needs validation rollouts"):
+        train(TrainRequest(spec, preset, steps=2048, seed=0, out=tmp_path / "refused", progress=False))
+    assert not (tmp_path / "refused").exists()
+    from workers.skills import validate_tie_candidate
+
+    train(TrainRequest(spec, preset, steps=2048, seed=0, out=out, progress=False, validator=validate_tie_candidate))
     steps = [s for s, _ in sel.list_candidates(out)]
     assert steps == [512, 1024, 1536, 2048]
     t = json.loads((out / "training.json").read_text())["selection"]

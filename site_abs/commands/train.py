@@ -56,7 +56,10 @@ def run(args: argparse.Namespace) -> int:
     if args.update_threads is not None:
         preset = dataclasses.replace(preset, update_threads=args.update_threads)
     command = "site-abs " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv else ""
+    from workers.skills import validate_tie_candidate
+
+    validator = validate_tie_candidate if getattr(spec, "selection", None) is not None else None
     out = train(TrainRequest(spec, preset, args.steps, args.seed, args.out, args.resume,
-                             not args.no_progress, command, args.init_from))
+                             not args.no_progress, command, args.init_from, validator))
     print(f"model written to {out}")
     return 0

@@ -20,5 +20,6 @@ from workers.skills.style import (
     style_score,
     synthetic_source,
 )
+from workers.skills.validation import validate_tie_candidate
 
-__all__ = ["SUCCESS_BAR", "Skill", "ValidatedRange", "check_card_overwrite", "clip_transitions", "evaluate", "evaluate_and_write", "evaluation_heights", "height_grid", "folder_source", "learning_curve_png", "reference_completion_s", "rollout_transitions", "style_score", "synthetic_source", "validated_range", "validated_ranges", "zero_policy"]
+__all__ = ["SUCCESS_BAR", "Skill", "ValidatedRange", "check_card_overwrite", "clip_transitions", "evaluate", "evaluate_and_write", "evaluation_heights", "height_grid", "folder_source", "learning_curve_png", "reference_completion_s", "rollout_transitions", "style_score", "synthetic_source", "validate_tie_candidate", "validated_range", "validated_ranges", "zero_policy"]

@@ -56,13 +56,6 @@ class TrainingAdapter(ABC):
         """Write task-specific files into the model folder; returns their relative names."""
         return []
 
-    def validate(self, folder: Path, preset: Preset, cfg: Any,
-                 progress: Callable[[int], None] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Checkpoint selection (:mod:`workers.training.selection`): roll out the candidate in ``folder``
-        deterministically on ``cfg``'s validation episodes; (heights, success, fell), the last two shaped
-        (heights, episodes). Only tasks with validation episodes implement it."""
-        raise NotImplementedError(f"{type(self).__name__} has no validation episodes for checkpoint selection")
-
 
 class HumanoidTieAdapter(TrainingAdapter):
     """Rebar tying (and other ``tie_area`` skills) on the humanoid worker."""
@@ -127,28 +120,6 @@ class HumanoidTieAdapter(TrainingAdapter):
 
     def env_config(self) -> dict[str, Any]:
         return dataclasses.asdict(self.spec.env)
-
-    def validate(self, folder: Path, preset: Preset, cfg: Any,
-                 progress: Callable[[int], None] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        from workers.skill_env import SkillEnv
-        from workers.skills.evaluate import run_episode
-        from workers.skills.loader import Skill, build_policy, load_weights
-
-        policy = build_policy(list(preset.ppo.net_arch), float(preset.ppo.log_std_init))
-        mean, std = load_weights(folder, policy)
-        skill = Skill(folder, policy, mean, std, self.spec.env, self.library, {})
-        env = SkillEnv(self.library, self.spec.env)  # the env the evaluation and the executor use (no RSI)
-        heights = cfg.heights(*self.spec.env.height_range)
-        success = np.zeros((len(heights), cfg.episodes), dtype=bool)
-        fell = np.zeros_like(success)
-        for i, h in enumerate(heights):
-            for j in range(cfg.episodes):
-                r = run_episode(env, skill.act, float(h), cfg.seed + j)
-                success[i, j], fell[i, j] = r.success, r.fell
-                if progress is not None:
-                    progress(1)
-        env.close()
-        return heights, success, fell
 
     def save_artifacts(self, out: Path) -> list[str]:
         (out / "reference").mkdir(parents=True, exist_ok=True)

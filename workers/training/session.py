@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -28,6 +30,10 @@ class TrainRequest:
     progress: bool = True
     command: str = ""
     init_from: Path | None = None  # model folder to warm-start policy, normaliser and discriminator from
+    # Checkpoint selection's validation rollouts, (adapter, candidate folder, preset, SelectionConfig, progress) ->
+    # (heights, success, fell); needed when the spec has ``selection`` (site-abs train passes
+    # workers.skills.validate_tie_candidate).
+    validator: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None
 
 
 @dataclass

@@ -232,6 +232,12 @@ def check_model_out(out: Path) -> None:
 def train(req: TrainRequest) -> Path:
     """Run training and write the model folder ``req.out``; returns it."""
     check_model_out(req.out)
+    if getattr(req.spec, "selection", None) is not None and req.validator is None and req.preset.method != "bc":
+        from workers.errors import ConfigError
+
+        raise ConfigError(f"{getattr(req.spec, 'source', 'the spec')}: field 'selection' needs validation rollouts, "
+                          "and this training request has no validator; fix: train with `site-abs train`, or pass "
+                          "validator=workers.skills.validate_tie_candidate")
     req.out.mkdir(parents=True, exist_ok=True)
     sess = _build(req)
     ck = CheckpointDir(req.out)
@@ -286,7 +292,8 @@ def _select(req: TrainRequest, sess: TrainSession, cfg: SelectionConfig) -> None
     heights = np.zeros(0)
     try:
         for step, path in cands:
-            heights, success, fell = sess.adapter.validate(path, req.preset, cfg, bar.update if bar else None)
+            assert req.validator is not None  # checked before training
+            heights, success, fell = req.validator(sess.adapter, path, req.preset, cfg, bar.update if bar else None)
             scores.append(score_results(step, heights, success, fell))
             if bar is not None:
                 bar.set_postfix({"step": step, "min": f"{scores[-1].min_success:.2f}",
