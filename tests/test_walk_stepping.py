@@ -113,3 +113,25 @@ def test_the_turn_floor_keeps_a_share_for_surviving_a_turn() -> None:
     turning = sum(walk_reward_terms(0.0, 2.5, 0.0, math.inf, 0.0, 0.0, cfg, 0.1, yaw_rate_err=0.0).values())
     standing = sum(walk_reward_terms(0.0, 2.5, 0.0, math.inf, 0.0, 0.0, cfg, 0.1, yaw_rate_err=-3.0).values())
     assert standing == pytest.approx(0.3 * turning, rel=1e-6)
+
+
+def test_mid_walk_starts_continue_the_planned_cycle(family: stepping.StepFamily) -> None:
+    """Reference-state initialisation from the family's steady states: the step chooser starts past the
+    planned start, on the state's cycle and phase, and the zero residual keeps walking for a while."""
+    cfg = dataclasses.replace(WalkEnvConfig(), rsi_prob=1.0, command=dataclasses.replace(
+        WalkEnvConfig().command, reference="planned_family"))
+    env = WalkEnv(cfg, family)
+    course = Course(np.array([[0.0, 0.0], [8.0, 0.0]]), 0.0)
+    standing = []
+    for seed in range(10):
+        _, info = env.reset(seed=seed, options={"course": course})
+        st = env.state.stepper
+        assert info["rsi"] and st is not None
+        assert st.k >= family.k_init + cfg.command.stepper.start_steps * family.per_step
+        assert st.prev in {tuple(r) for r in family.rsi_step.tolist()}
+        done = False
+        while not done:
+            _, _, term, trunc, info = env.step(np.zeros(28))
+            done = term or trunc
+        standing.append(info["t"])
+    assert float(np.median(standing)) > 1.5

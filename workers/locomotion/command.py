@@ -145,7 +145,7 @@ def advance(st: CommandState, xy: np.ndarray, yaw: float, dt: float, cfg: Comman
         stp = _stepper(st)
         stepping.advance(stp, family, cfg.stepper, st.points, st.s_vertex, st.s, np.asarray(xy, np.float64), yaw)
         st.v_ref = stepping.speed(stp, family)
-        st.phase = family.phase_at(stp.k + 1)
+        st.phase = family.phase_at(stp.k)
         v_p = target_speed(st, yaw, cfg, facing=False)
         st.v_path = max(st.v_path + min(max(v_p - st.v_path, -2.0 * cfg.decel_mps2 * dt), cfg.accel_mps2 * dt), 0.0)
         return

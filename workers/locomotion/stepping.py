@@ -67,6 +67,11 @@ class StepFamily:
     k_init: int  # frames of standing before the first step
     phase0: float  # frame (from the start) at which the gait phase is 0 (left hip passing the right)
     step_s: float  # duration of one step [s]
+    # Mid-walk start states (reference-state initialisation) from every cycle's steady state, every 4th frame:
+    rsi_qpos: np.ndarray  # (M, nq) poses (root at the plan's position)
+    rsi_qvel: np.ndarray  # (M, nv) velocities (free-joint linear part in world axes)
+    rsi_phase: np.ndarray  # (M,) gait phase of each state [rad]
+    rsi_step: np.ndarray  # (M, 2) the (step length [m], turn [rad]) of the cycle each state walks
 
     @property
     def harmonics(self) -> int:
@@ -120,8 +125,19 @@ def build_family(step_m: float = 0.3, step_s: float = 0.5, pelvis_z: float = 0.9
     base = PlannedGaitConfig(step_m=step_m, step_s=step_s, pelvis_z=pelvis_z)
     if steps_m[0] != 0.0 or list(steps_m) != sorted(steps_m) or list(turns_rad) != sorted(turns_rad):
         raise ConfigError("step family: steps_m must start at 0 and both grids must increase")
-    coeffs = np.array([[planned_cycle(dataclasses.replace(base, step_m=L, turn_rad=t), by_timing=True)[0].coeffs
-                        for t in turns_rad] for L in steps_m])
+    coeffs_l, rq, rv, rp, rs = [], [], [], [], []
+    for L in steps_m:
+        row = []
+        for t in turns_rad:
+            cycle, starts = planned_cycle(dataclasses.replace(base, step_m=L, turn_rad=t), by_timing=True)
+            row.append(cycle.coeffs)
+            sl = slice(None, None, 4)
+            rq.append(starts.qpos[sl])
+            rv.append(starts.qvel[sl])
+            rp.append(starts.phase[sl])
+            rs.append(np.tile([L, t], (len(starts.phase[sl]), 1)))
+        coeffs_l.append(row)
+    coeffs = np.array(coeffs_l)
     march = dataclasses.replace(base, step_m=0.0)
     plan, q, _, targets = planned_frames(march)
     per_step = int(round(step_s * 30))
@@ -135,8 +151,8 @@ def build_family(step_m: float = 0.3, step_s: float = 0.5, pelvis_z: float = 0.9
     stop = targets[tail + lead:]
     return StepFamily(np.asarray(steps_m, float), np.asarray(turns_rad, float), coeffs,
                       targets[lead:k_start + lead].copy(), stop.copy(), targets[lead].copy(), q[0].copy(), per_step,
-                      k_init,
-                      float(k0 + offset), step_s)
+                      k_init, float(k0 + offset), step_s, np.concatenate(rq), np.concatenate(rv), np.concatenate(rp),
+                      np.concatenate(rs))
 
 
 @dataclass
@@ -209,7 +225,7 @@ def targets(st: StepperState, fam: StepFamily, cfg: StepperConfig) -> np.ndarray
     if st.k < min(len(fam.start), fam.k_init + cfg.start_steps * fam.per_step):
         return fam.start[st.k]
     step_m, turn = step_params(st, fam)
-    return fam.joints(fam.phase_at(st.k + 1), step_m, turn)
+    return fam.joints(fam.phase_at(st.k), step_m, turn)  # the cycle at the state's phase: targets one frame ahead
 
 
 def speed(st: StepperState, fam: StepFamily) -> float:
@@ -222,6 +238,18 @@ def speed(st: StepperState, fam: StepFamily) -> float:
 def done(st: StepperState, fam: StepFamily) -> bool:
     """The planned stop has ended: standing."""
     return st.stop_at is not None and st.k - st.stop_at >= len(fam.stop)
+
+
+def mid_walk_state(fam: StepFamily, cfg: StepperConfig, i: int) -> StepperState:
+    """The step chooser's state for a body started in ``fam``'s mid-walk state ``i``: past the planned start,
+    at the frame whose phase is the state's, walking that state's cycle."""
+    period = 2 * fam.per_step
+    k = fam.phase0 + float(fam.rsi_phase[i]) / (2.0 * math.pi) * period
+    k_min = fam.k_init + cfg.start_steps * fam.per_step
+    if k < k_min:
+        k += math.ceil((k_min - k) / period) * period
+    step = (float(fam.rsi_step[i, 0]), float(fam.rsi_step[i, 1]))
+    return StepperState(k=int(round(k)), prev=step, new=step)
 
 
 def _wrap(a: float) -> float:

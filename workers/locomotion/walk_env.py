@@ -147,9 +147,12 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
             self.data.qpos[2] = self.cycle.stand_qpos[2]
             self.data.qpos[7:] = self.cycle.stand_qpos[7:]
             self.data.ctrl[self.idx.ctrl] = np.clip(self.cycle.stand, self._ranges[:, 0], self._ranges[:, 1])
-        rsi = self.starts is not None and len(self.starts) > 0 and bool(options.get(
-            "rsi", self.np_random.random() < self.cfg.rsi_prob))
-        if rsi:
+        family = self.cycle if isinstance(self.cycle, StepFamily) else None
+        has_starts = (self.starts is not None and len(self.starts) > 0) or (family is not None and len(family.rsi_phase) > 0)
+        rsi = has_starts and bool(options.get("rsi", self.np_random.random() < self.cfg.rsi_prob))
+        if rsi and family is not None:
+            self._start_mid_family(family, x, y, yaw)
+        elif rsi:
             self._start_mid_walk(x, y, yaw)
         mujoco.mj_forward(self.model, self.data)
         self._ref = cmd.reference_joints(self.state, self.cfg.command, self.cycle)
@@ -162,13 +165,19 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._obs(), {"course_length": self.course.length, "waypoints": len(self.course.points) - 1,
                              "rsi": rsi}
 
-    def _start_mid_walk(self, x: float, y: float, yaw: float) -> None:
-        """Pose and velocity of a random clip state, turned to face ``yaw`` at (x, y); the reference
-        continues from that state's phase and speed."""
-        assert self.starts is not None
-        k = int(self.np_random.integers(len(self.starts)))
-        q = self.starts.qpos[k].copy()
-        v = self.starts.qvel[k].copy()
+    def _start_mid_family(self, fam: StepFamily, x: float, y: float, yaw: float) -> None:
+        """A mid-walk state of one of the planned cycles, turned to face ``yaw`` at (x, y); the step chooser
+        continues that cycle from the state's phase and decides at the next step boundary."""
+        i = int(self.np_random.integers(len(fam.rsi_phase)))
+        self._place_state(fam.rsi_qpos[i], fam.rsi_qvel[i], x, y, yaw)
+        self.state.stepper = stepping.mid_walk_state(fam, self.cfg.command.stepper, i)
+        self.state.phase = fam.phase_at(self.state.stepper.k)
+        self.state.v_ref = float(fam.rsi_step[i, 0]) / fam.step_s
+        self.state.v_path = self.state.v_ref
+
+    def _place_state(self, qpos: np.ndarray, qvel: np.ndarray, x: float, y: float, yaw: float) -> None:
+        """Set the body to ``qpos``/``qvel`` turned about z to face ``yaw``, its root at (x, y)."""
+        q, v = qpos.copy(), qvel.copy()
         turn = yaw - cmd.heading_of(q[3:7])
         c, s = math.cos(turn), math.sin(turn)
         rot = np.array([math.cos(turn / 2), 0.0, 0.0, math.sin(turn / 2)])
@@ -180,6 +189,13 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
         self.data.qpos[:] = q
         self.data.qvel[:] = v
         self.data.ctrl[self.idx.ctrl] = np.clip(q[7:], self._ranges[:, 0], self._ranges[:, 1])
+
+    def _start_mid_walk(self, x: float, y: float, yaw: float) -> None:
+        """Pose and velocity of a random clip state, turned to face ``yaw`` at (x, y); the reference
+        continues from that state's phase and speed."""
+        assert self.starts is not None
+        k = int(self.np_random.integers(len(self.starts)))
+        self._place_state(self.starts.qpos[k], self.starts.qvel[k], x, y, yaw)
         self.state.phase = float(self.starts.phase[k])
         self.state.v_ref = min(float(self.starts.speed[k]), self.cfg.command.speed_mps)
         self.state.v_path = self.state.v_ref

@@ -46,6 +46,10 @@ reward: {w_task: 0.8, w_velocity: 0.45, w_heading: 0.2, w_lateral: 0.2, w_goal: 
          # where not turning earned nothing (models/walk/NOTES.md). speed_target reference: the planned steps' speed
          # (run 5 used "path": its single cycle's reference speed slowed to 0.3 x while facing away, and run 4 kept
          # facing away).
+# Mid-walk starts: half the training episodes (the walk preset's rsi_prob 0.5) start in a steady state of one of
+# the family's cycles (450 states), the step chooser on that cycle; the others from standing, as every evaluation.
+# Run 8 had none (only standing starts): with the exploration noise (log-std -1.2) the planned start from standing
+# falls in 1.0 s where the deterministic zero residual stands 5.8 s (even log-std -2.0: 1.9 s).
 # No root assistance: the runs that had it (NOTES) walked only while it held them.
 demonstrations:
   clips: [../../models/walk/demos/train]        # relative to this file
