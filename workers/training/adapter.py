@@ -88,7 +88,8 @@ class HumanoidTieAdapter(TrainingAdapter):
         cfg = dataclasses.replace(self.spec.env, rsi_prob=preset.rsi_prob)
         library = self.library
         # Adaptive height sampling: one sampler for the run's envs, so each learns from all their episodes.
-        self.heights = (AdaptiveHeights(*cfg.height_range, cfg.height_sampling)
+        lo, hi = cfg.height_range
+        self.heights = (AdaptiveHeights(lo, hi, cfg.height_sampling)
                         if cfg.height_sampling.mode == "adaptive" else None)
         heights = self.heights
 

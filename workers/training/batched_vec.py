@@ -17,7 +17,7 @@ C code, and envs share no mutable state. Envs must be :class:`workers.skill_env.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -26,6 +26,9 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
 from workers import kernel
 from workers.errors import ConfigError
+
+if TYPE_CHECKING:
+    from workers.skill_env import SkillEnv
 
 
 def mj_step_address() -> int:
@@ -86,7 +89,7 @@ class BatchedVecEnv(DummyVecEnv):
             infos[i]["TimeLimit.truncated"] = truncated and not terminated
             if done:
                 infos[i]["terminal_observation"] = obs[i].copy()
-                self.envs[i].episode_end(infos[i])
+                cast("SkillEnv", self.envs[i]).episode_end(infos[i])  # every env here is a SkillEnv
                 reset_obs, self.reset_infos[i] = self.envs[i].reset()
                 self._save_obs(i, reset_obs)
             else:
