@@ -78,8 +78,13 @@ def test_training_keeps_candidates_and_ships_the_chosen_one(tmp_path: Path, monk
     last = load_tensors(sel.candidate_dir(out, 2048) / "policy.safetensors")
     assert all(np.array_equal(shipped[k], first[k]) for k in shipped)
     assert not all(np.array_equal(shipped[k], last[k]) for k in shipped)
+    # A fresh run into the same folder chooses among its own candidates only.
+    monkeypatch.setattr("workers.training.trainer.choose", lambda scores: scores[-1])
+    train(TrainRequest(spec, preset, steps=1024, seed=1, out=out, progress=False, validator=validate_tie_candidate))
+    assert [s for s, _ in sel.list_candidates(out)] == [512, 1024]
+    assert json.loads((out / "training.json").read_text())["selection"]["chosen_step"] == 1024
     norm = load_tensors(out / "obs_norm.safetensors")
-    assert np.array_equal(norm["mean"], load_tensors(sel.candidate_dir(out, 512) / "obs_norm.safetensors")["mean"])
+    assert np.array_equal(norm["mean"], load_tensors(sel.candidate_dir(out, 1024) / "obs_norm.safetensors")["mean"])
     assert Skill.load(out).act(np.zeros((1, OBS_DIM), dtype=np.float32)).shape == (1, 28)
 
 

@@ -91,6 +91,19 @@ def list_candidates(root: Path) -> list[tuple[int, Path]]:
     return out
 
 
+def clear_candidates(root: Path) -> int:
+    """Remove the candidates a previous run left in ``root/ckpt/candidates`` (a fresh run must not choose among
+    another run's policies); only ``step_*`` and ``.tmp-cand-*`` folders the trainer writes are touched.
+    Returns how many were removed."""
+    base = root / "ckpt" / CANDIDATES
+    if base.is_symlink() or not base.is_dir():
+        return 0
+    old = [p for p in base.iterdir() if p.is_dir() and not p.is_symlink() and p.name.startswith(("step_", ".tmp-cand-"))]
+    for p in old:
+        shutil.rmtree(p)
+    return len(old)
+
+
 def save_candidate(root: Path, step: int, save: Callable[[Path], list[str]]) -> Path:
     """Write a candidate with ``save(folder)`` under a temporary name, then rename it into place."""
     import os

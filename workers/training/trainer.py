@@ -30,6 +30,7 @@ from workers.training.model_folder import save_model_folder
 from workers.training.selection import (
     SelectionConfig,
     choose,
+    clear_candidates,
     list_candidates,
     save_candidate,
     score_results,
@@ -255,6 +256,8 @@ def train(req: TrainRequest) -> Path:
         stats = EpisodeStatsCallback()
         disc_cb = DiscriminatorUpdateCallback(sess.wrapper) if sess.wrapper is not None else None
         select = getattr(req.spec, "selection", None)
+        if select is not None and latest is None:  # a fresh run: no other run's candidates to choose from
+            clear_candidates(req.out)
         run_cb = _RunCallback(sess, stats, disc_cb, ck, req.preset.checkpoint_every, req.steps, req.progress,
                               req.out, select)
         phases = ThreadPhaseCallback(req.preset.torch_threads, req.preset.update_threads)
