@@ -9,7 +9,7 @@
 # discriminator's imitation reward on motion features of real CMU walking.
 # Why this reference (models/walk/NOTES.md): with zero residual, on 40 evaluation courses from standing, the
 # single planned cycle of sessions 9-11 (blended in by the reference speed, no turning) stands a median 1.5 s;
-# the planned steps stand 5.6 s, turn in place as planned (255 of 258 degrees open loop) and stop. Run 5 with
+# the planned steps stand 5.7 s, turn in place as planned (255 of 258 degrees open loop) and stop. Run 5 with
 # the single cycle: 124 of 200 evaluation courses fell within 3 s of a standing start turned off the path.
 # Its speed (0.6 m/s) is below the bar's 0.9-1.5 m/s: the first goal is a walk that does not fall.
 #
