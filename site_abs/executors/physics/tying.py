@@ -52,14 +52,9 @@ _N_ERGO = len(EXPOSURE_FIELDS)
 
 
 @functools.cache
-@functools.lru_cache(maxsize=1)
-def _single_model() -> mujoco.MjModel:
-    """One worker alone, loaded once (velocities from pose differences)."""
-    return load_model()
-
-
 def ik_model() -> mujoco.MjModel:
-    """One worker alone (the skill env's model): the reach IK works in the reference's frame, not the world."""
+    """One worker alone (the skill env's model), loaded once: the reach IK works in the reference's frame, not the
+    world, and a placement's velocity is a pose difference on it."""
     return load_model()
 
 
@@ -225,7 +220,7 @@ class TieJob:
         if i0 + 1 < self.ref.qpos.shape[0]:
             q1 = placed_qpos(self.ref, (i0 + 1) * self.ref.dt, (x, y), yaw)
             qvel = np.zeros(6 + NUM_JOINTS)
-            mujoco.mj_differentiatePos(_single_model(), qvel, self.ref.dt, q0, q1)
+            mujoco.mj_differentiatePos(ik_model(), qvel, self.ref.dt, q0, q1)
         world.set_pose(self.agent, q0, qvel)
         pw = self.points
         if pw is not None:  # a new patch starts its ties; after a fall the patch's ties so far are kept
