@@ -11,7 +11,7 @@ import pytest
 
 from workers.locomotion import command as cmd
 from workers.locomotion import stepping
-from workers.locomotion.course import Course
+from workers.locomotion.course import Course, wrap_angle
 from workers.locomotion.planned import PlannedGaitConfig, plan_walk, planned_cycle
 from workers.locomotion.walk_env import WalkEnv, WalkEnvConfig
 
@@ -88,7 +88,7 @@ def test_zero_residual_turns_in_place_toward_the_path_without_falling(family: st
         _, _, term, _, info = env.step(np.zeros(28))
         assert not term, f"fell or lost at t={info['t']:.2f} s"
         _, yaw = env.root_xy_yaw()
-        turned = turned or abs(stepping._wrap(yaw)) < cfg.command.stepper.turn_in_place_rad
+        turned = turned or abs(wrap_angle(yaw)) < cfg.command.stepper.turn_in_place_rad
     xy, _ = env.root_xy_yaw()
     assert turned and float(np.hypot(*xy)) < 0.5
     assert any(abs(t) > 0 and s == 0.0 for s, t in env.state.stepper.history)

@@ -132,6 +132,11 @@ def _stepper(st: CommandState) -> StepperState:
     return st.stepper
 
 
+def _ramp(v: float, target: float, dt: float, cfg: CommandConfig) -> float:
+    """``v`` moved toward ``target`` within the ramp limits (up ``accel_mps2``, down 2 × ``decel_mps2``), ≥ 0."""
+    return max(v + min(max(target - v, -2.0 * cfg.decel_mps2 * dt), cfg.accel_mps2 * dt), 0.0)
+
+
 def advance(st: CommandState, xy: np.ndarray, yaw: float, dt: float, cfg: CommandConfig,
             family: StepFamily | None = None) -> None:
     """Update ``st`` for a body at ``xy`` [m] facing ``yaw`` [rad] after a control step of ``dt`` [s]
@@ -146,14 +151,10 @@ def advance(st: CommandState, xy: np.ndarray, yaw: float, dt: float, cfg: Comman
         stepping.advance(stp, family, cfg.stepper, st.points, st.s_vertex, st.s, np.asarray(xy, np.float64), yaw)
         st.v_ref = stepping.speed(stp, family)
         st.phase = family.phase_at(stp.k)
-        v_p = target_speed(st, yaw, cfg, facing=False)
-        st.v_path = max(st.v_path + min(max(v_p - st.v_path, -2.0 * cfg.decel_mps2 * dt), cfg.accel_mps2 * dt), 0.0)
+        st.v_path = _ramp(st.v_path, target_speed(st, yaw, cfg, facing=False), dt, cfg)
         return
-    v_t = target_speed(st, yaw, cfg)
-    st.v_ref += min(max(v_t - st.v_ref, -2.0 * cfg.decel_mps2 * dt), cfg.accel_mps2 * dt)
-    st.v_ref = max(st.v_ref, 0.0)
-    v_p = target_speed(st, yaw, cfg, facing=False)
-    st.v_path = max(st.v_path + min(max(v_p - st.v_path, -2.0 * cfg.decel_mps2 * dt), cfg.accel_mps2 * dt), 0.0)
+    st.v_ref = _ramp(st.v_ref, target_speed(st, yaw, cfg), dt, cfg)
+    st.v_path = _ramp(st.v_path, target_speed(st, yaw, cfg, facing=False), dt, cfg)
     alpha = min(1.0, st.v_ref / cfg.speed_mps)
     if alpha > 0.02:
         st.phase = (st.phase + 2.0 * math.pi * dt * (cfg.speed_mps / cfg.stride_m) * (0.5 + 0.5 * alpha)) % (2 * math.pi)

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workers.errors import ConfigError
+from workers.locomotion.course import wrap_angle
 from workers.locomotion.path_track import cumulative, point_at, project
 
 Step = tuple[int, np.ndarray, np.ndarray, float, float]  # (swing side, from, to, heading from, heading to)
@@ -47,9 +48,6 @@ class FootstepConfig:
         if not (0.0 < self.turn_walk_rad <= 0.8 and 0.0 < self.turn_place_rad <= 0.8):
             raise ConfigError("footsteps: turn_walk_rad and turn_place_rad must be in (0, 0.8] rad")
 
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _normal(yaw: float) -> np.ndarray:
@@ -85,7 +83,7 @@ def plan_footsteps(points: np.ndarray, start_yaw: float, cfg: FootstepConfig | N
         if to_goal <= cfg.goal_tol_m or (s >= length - 1e-6 and to_goal < 0.5 * cfg.step_m):
             break
         aim = point_at(pts, s_vertex, min(s + cfg.lookahead_m, length)) if to_goal > cfg.lookahead_m else goal
-        err = _wrap(math.atan2(aim[1] - c[1], aim[0] - c[0]) - yaw)
+        err = wrap_angle(math.atan2(aim[1] - c[1], aim[0] - c[0]) - yaw)
         if abs(err) > cfg.turn_in_place_rad:
             d_yaw, step = float(np.clip(err, -cfg.turn_place_rad, cfg.turn_place_rad)), 0.0
         else:
@@ -100,6 +98,6 @@ def plan_footsteps(points: np.ndarray, start_yaw: float, cfg: FootstepConfig | N
         side, last_len = 1 - side, step
     # Feet side by side: the trailing foot steps beside the leading one.
     to = c + (1.0 if side == 0 else -1.0) * cfg.half_width_m * _normal(yaw)
-    if float(np.hypot(*(to - feet[side]))) > 0.02 or abs(_wrap(yaw - feet_yaw[side])) > 0.02:
+    if float(np.hypot(*(to - feet[side]))) > 0.02 or abs(wrap_angle(yaw - feet_yaw[side])) > 0.02:
         seq.append((side, feet[side].copy(), to, feet_yaw[side], yaw))
     return seq

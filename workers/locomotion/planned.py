@@ -363,7 +363,19 @@ def _hip_crossings(q: np.ndarray, k0: int, k1: int, per_step: int, cycles: int) 
 PHASE_STEP_M = 0.3
 
 
-def planned_cycle(cfg: PlannedGaitConfig | None = None, by_timing: bool = False) -> tuple[GaitCycle, StartStates]:
+def phase_offset(cfg: PlannedGaitConfig) -> float:
+    """Frames from the start of the first fitted step to the straight walk's left-hip crossing (modulo a cycle)
+    for ``cfg``'s footstep timing: the phase origin of turning and in-place cycles of that timing."""
+    per_step = int(round(cfg.step_s * 30))
+    straight = dataclasses.replace(cfg, turn_rad=0.0, step_m=cfg.step_m if cfg.step_m > 0.0 else PHASE_STEP_M)
+    plan, q, _, _ = planned_frames(straight)
+    k0 = int(round((plan.t_init + cfg.first_cycle_step * cfg.step_s) * 30))
+    t_s = _hip_crossings(q, k0, k0 + 2 * per_step * cfg.cycles, per_step, cfg.cycles)
+    return float(np.median(np.mod(t_s - k0, 2 * per_step)))
+
+
+def planned_cycle(cfg: PlannedGaitConfig | None = None, by_timing: bool = False,
+                  offset: float | None = None) -> tuple[GaitCycle, StartStates]:
     """The steady-state cycle of the planned walk as a :class:`GaitCycle` of PD targets (its ``stand``: the
     plan's standing targets with their static feed-forward, which the reference blends from at low speed)
     and its body states (for reference-state initialisation).
@@ -371,7 +383,8 @@ def planned_cycle(cfg: PlannedGaitConfig | None = None, by_timing: bool = False)
     A straight walk's phase comes from its own left-hip crossings (:mod:`workers.locomotion.cycle`). A
     turning or in-place walk has the same footstep timing; its phase is the straight walk's at the same time
     in the step sequence (an in-place walk has no hip crossings), so every cycle of one timing shares a phase
-    and their joints can be blended; ``by_timing`` gives a straight walk that timing-based phase too."""
+    and their joints can be blended; ``by_timing`` gives a straight walk that timing-based phase too. ``offset``:
+    :func:`phase_offset` of ``cfg``'s timing, when the caller has it (planned once for a family of cycles)."""
     cfg = cfg or PlannedGaitConfig()
     plan, q, v, targets = planned_frames(cfg)
     per_step = int(round(cfg.step_s * 30))
@@ -380,9 +393,8 @@ def planned_cycle(cfg: PlannedGaitConfig | None = None, by_timing: bool = False)
     if cfg.turn_rad == 0.0 and cfg.step_m > 0.0 and not by_timing:
         t_up = _hip_crossings(q, k0, k1, per_step, cfg.cycles)
     else:
-        straight = dataclasses.replace(cfg, turn_rad=0.0, step_m=cfg.step_m if cfg.step_m > 0.0 else PHASE_STEP_M)
-        t_s = _hip_crossings(planned_frames(straight)[1], k0, k1, per_step, cfg.cycles)
-        offset = float(np.median(np.mod(t_s - k0, 2 * per_step)))
+        if offset is None:
+            offset = phase_offset(cfg)
         t_up = k0 + offset + 2 * per_step * np.arange(-2, cfg.cycles + 2, dtype=np.float64)
     frames = np.arange(k0, k1, dtype=np.float64)
     phase = 2.0 * math.pi * np.interp(frames, t_up, np.arange(len(t_up), dtype=np.float64))

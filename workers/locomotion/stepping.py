@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from workers.errors import ConfigError
+from workers.locomotion.course import wrap_angle
 from workers.locomotion.cycle import basis
 from workers.locomotion.path_track import point_at, project
 
@@ -120,16 +121,17 @@ def build_family(step_m: float = 0.3, step_s: float = 0.5, pelvis_z: float = 0.9
                  steps_m: tuple[float, ...] = (0.0, 0.15, 0.3), turns_rad: tuple[float, ...] = (-0.3, -0.15, 0.0, 0.15, 0.3),
                  start_steps: int = 2) -> StepFamily:
     """Plan the family (about 10 s of planning on one core for the default 15 cycles)."""
-    from workers.locomotion.planned import PlannedGaitConfig, _hip_crossings, planned_cycle, planned_frames
+    from workers.locomotion.planned import PlannedGaitConfig, phase_offset, planned_cycle, planned_frames
 
     base = PlannedGaitConfig(step_m=step_m, step_s=step_s, pelvis_z=pelvis_z)
     if steps_m[0] != 0.0 or list(steps_m) != sorted(steps_m) or list(turns_rad) != sorted(turns_rad):
         raise ConfigError("step family: steps_m must start at 0 and both grids must increase")
+    offset = phase_offset(base)  # one straight plan fixes the phase of every cycle of this timing
     coeffs_l, rq, rv, rp, rs = [], [], [], [], []
     for L in steps_m:
         row = []
         for t in turns_rad:
-            cycle, starts = planned_cycle(dataclasses.replace(base, step_m=L, turn_rad=t), by_timing=True)
+            cycle, starts = planned_cycle(dataclasses.replace(base, step_m=L, turn_rad=t), by_timing=True, offset=offset)
             row.append(cycle.coeffs)
             sl = slice(None, None, 4)
             rq.append(starts.qpos[sl])
@@ -143,8 +145,6 @@ def build_family(step_m: float = 0.3, step_s: float = 0.5, pelvis_z: float = 0.9
     per_step = int(round(step_s * 30))
     k_init = int(round(plan.t_init * 30))
     k0 = int(round((plan.t_init + base.first_cycle_step * step_s) * 30))
-    t_up = _hip_crossings(planned_frames(base)[1], k0, k0 + 2 * per_step * base.cycles, per_step, base.cycles)
-    offset = float(np.median(np.mod(t_up - k0, 2 * per_step)))
     lead = base.lead_frames
     k_start = k_init + start_steps * per_step
     tail = int(round((plan.t_init + (base.steps - 2) * step_s) * 30))  # an even step: the right foot swings
@@ -191,7 +191,7 @@ def choose_step(st: StepperState, fam: StepFamily, cfg: StepperConfig, points: n
         st.new = (0.0, 0.0)
     else:
         aim = point_at(points, s_vertex, min(s + cfg.lookahead_m, length)) if left > cfg.lookahead_m else goal
-        err = _wrap(math.atan2(aim[1] - xy[1], aim[0] - xy[0]) - yaw)
+        err = wrap_angle(math.atan2(aim[1] - xy[1], aim[0] - xy[0]) - yaw)
         if abs(err) > cfg.turn_in_place_rad:
             st.new = (0.0, float(np.clip(err, -cfg.turn_place_rad, cfg.turn_place_rad)))
         else:
@@ -250,7 +250,3 @@ def mid_walk_state(fam: StepFamily, cfg: StepperConfig, i: int) -> StepperState:
         k += math.ceil((k_min - k) / period) * period
     step = (float(fam.rsi_step[i, 0]), float(fam.rsi_step[i, 1]))
     return StepperState(k=int(round(k)), prev=step, new=step)
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi

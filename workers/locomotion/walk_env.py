@@ -42,7 +42,6 @@ from workers.locomotion.stepping import StepFamily
 from workers.observation import MOTION_DIM, motion_features
 
 ActionMode = Literal["absolute", "residual"]
-_RATE_WINDOW = 15  # control steps the yaw rates of the turn reward are averaged over (one 0.5 s planned step)
 WALK_OBS_DIM = COMMAND_DIM + MOTION_DIM
 
 
@@ -106,6 +105,10 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
         self.curriculum = curriculum if curriculum is not None or not adaptive else AssistCurriculum(self.cfg.assist)
         self._assisted = True
         self.cycle = cycle
+        self._family = cycle if isinstance(cycle, StepFamily) else None  # reference planned_family
+        # Control steps the yaw rates of the turn reward are averaged over: one planned step (the pelvis swings
+        # with every step); 15 (0.5 s) without planned steps.
+        self._rate_window = self._family.per_step if self._family is not None else 15
         self.starts = starts
         self.model = load_model()
         self.model.opt.timestep = self.cfg.control_dt / self.cfg.substeps
@@ -143,11 +146,11 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
         self.data.qpos[:3] = (x, y, self.model.qpos0[2])
         self.data.qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
         self.data.ctrl[self.idx.ctrl] = np.clip(0.0, self._ranges[:, 0], self._ranges[:, 1])
-        if isinstance(self.cycle, StepFamily):  # the planned walk starts from its own standing pose
-            self.data.qpos[2] = self.cycle.stand_qpos[2]
-            self.data.qpos[7:] = self.cycle.stand_qpos[7:]
-            self.data.ctrl[self.idx.ctrl] = np.clip(self.cycle.stand, self._ranges[:, 0], self._ranges[:, 1])
-        family = self.cycle if isinstance(self.cycle, StepFamily) else None
+        family = self._family
+        if family is not None:  # the planned walk starts from its own standing pose
+            self.data.qpos[2] = family.stand_qpos[2]
+            self.data.qpos[7:] = family.stand_qpos[7:]
+            self.data.ctrl[self.idx.ctrl] = np.clip(family.stand, self._ranges[:, 0], self._ranges[:, 1])
         has_starts = (self.starts is not None and len(self.starts) > 0) or (family is not None and len(family.rsi_phase) > 0)
         rsi = has_starts and bool(options.get("rsi", self.np_random.random() < self.cfg.rsi_prob))
         if rsi and family is not None:
@@ -222,7 +225,7 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
         unstable = not math.isfinite(float(qpos @ qpos)) or float(np.abs(qvel).max()) > 200.0
         xy, yaw = self.root_xy_yaw() if not unstable else (np.zeros(2), 0.0)
         st = self.state
-        cmd.advance(st, xy, yaw, c.control_dt, c.command, self.cycle if isinstance(self.cycle, StepFamily) else None)
+        cmd.advance(st, xy, yaw, c.control_dt, c.command, self._family)
         self._ref = cmd.reference_joints(st, c.command, self.cycle)  # this step's end = the next step's start
         pose_rms = 0.0
         if c.reward.w_pose > 0.0 and not unstable:
@@ -244,7 +247,7 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
             # Yaw rates averaged over the last step's worth of control steps: the pelvis swings with every step.
             self._yaws.append(yaw if not unstable else self._yaws[-1])
             self._ref_turn.append(self._ref_rate(st))
-            del self._yaws[:-_RATE_WINDOW - 1], self._ref_turn[:-_RATE_WINDOW]
+            del self._yaws[:-self._rate_window - 1], self._ref_turn[:-self._rate_window]
             span = (len(self._yaws) - 1) * c.control_dt
             rate = _wrap(self._yaws[-1] - self._yaws[0]) / span if span > 0 else 0.0
             yaw_rate_err = rate - float(np.mean(self._ref_turn))
@@ -276,8 +279,8 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _ref_rate(self, st: CommandState) -> float:
         """The reference's planned yaw rate this control step [rad/s] (0 without planned steps)."""
-        if isinstance(self.cycle, StepFamily) and st.stepper is not None and not st.stepper.stopped:
-            return stepping.step_params(st.stepper, self.cycle)[1] / self.cycle.step_s
+        if self._family is not None and st.stepper is not None and not st.stepper.stopped:
+            return stepping.step_params(st.stepper, self._family)[1] / self._family.step_s
         return 0.0
 
     def _apply_assist(self) -> float:
