@@ -20,7 +20,9 @@ height"), the mean success rate, then the later step.
 from __future__ import annotations
 
 import math
+import os
 import shutil
+import tempfile
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -106,9 +108,6 @@ def clear_candidates(root: Path) -> int:
 
 def save_candidate(root: Path, step: int, save: Callable[[Path], list[str]]) -> Path:
     """Write a candidate with ``save(folder)`` under a temporary name, then rename it into place."""
-    import os
-    import tempfile
-
     base = root / "ckpt" / CANDIDATES
     base.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=".tmp-cand-", dir=base))
