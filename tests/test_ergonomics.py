@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from site_abs.ergonomics import (
+    PostureSampler,
     TaskFactors,
     angles_from_clip,
     angles_from_data,
@@ -448,6 +449,36 @@ def test_angles_from_data_match_the_qpos_path():
         np.testing.assert_allclose(np.asarray(x, float), np.asarray(y, float))
     two = stack_angles([a, a])
     assert two.num_frames == 2 and two.knee_flexion.shape == (2, 2)
+
+
+def test_posture_sampler_frames_later_are_the_angles_now_bit_for_bit():
+    """The physics executor copies posture frames and turns them into angles once per segment: the batch of
+    frames must give exactly the angles each state gives on its own, whatever the pose (random roots and
+    joints, some walking), and a frame must not change when ``data`` moves on."""
+    import mujoco
+
+    model = default_model()
+    data, idx = mujoco.MjData(model), BodyIndex.from_model(model)
+    sampler = PostureSampler(model, idx)
+    rng = np.random.default_rng(3)
+    frames, each = [], []
+    for _ in range(200):
+        data.qpos[:3] = rng.normal(size=3)
+        quat = rng.normal(size=4)
+        data.qpos[3:7] = quat / np.linalg.norm(quat)
+        data.qpos[7:] = rng.uniform(-1.2, 1.2, size=model.nq - 7)
+        data.qvel[:2] = rng.uniform(-0.6, 0.6, size=2)
+        mujoco.mj_kinematics(model, data)
+        frames.append(sampler.frame(data))
+        each.append(angles_from_data(model, data, idx))
+    data.qpos[:] = 0.0
+    mujoco.mj_kinematics(model, data)  # the frames are copies: moving data on does not touch them
+    batch, one_by_one = sampler.angles(frames), stack_angles(each)
+    for name, x, y in zip(batch._fields, batch, one_by_one, strict=True):
+        assert np.array_equal(x, y), name
+    assert 0 < int(batch.walking.sum()) < 200
+    with pytest.raises(ConfigError, match="at least one frame"):
+        sampler.angles([])
 
 
 def test_standing_pose_scores_low():

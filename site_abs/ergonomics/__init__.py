@@ -9,6 +9,8 @@ and :mod:`.iso11226`; the angles in :mod:`.angles`.
 from site_abs.ergonomics.angles import (
     AngleConfig,
     PostureAngles,
+    PostureFrame,
+    PostureSampler,
     angles_from_clip,
     angles_from_data,
     angles_from_qpos,
@@ -33,6 +35,6 @@ from site_abs.ergonomics.summary import ErgonomicsSummary, LevelSummary, summari
 __all__ = [
     "EXPOSURE_FIELDS", "frame_exposure", "mean_exposure", "sample_exposure",
     "AngleConfig", "Assessment", "ErgonomicsSummary", "FrameScores", "LevelSummary", "PostureAngles", "ScoringConfig",
-    "TaskFactors", "angles_from_clip", "angles_from_data", "angles_from_qpos", "assess_qpos", "score_angles",
-    "stack_angles", "summarise", "summarise_by",
+    "TaskFactors", "PostureFrame", "PostureSampler", "angles_from_clip", "angles_from_data", "angles_from_qpos",
+    "assess_qpos", "score_angles", "stack_angles", "summarise", "summarise_by",
 ]

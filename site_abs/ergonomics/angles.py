@@ -168,16 +168,19 @@ class _Recorder:
         np.take(qpos, self.ids.q_all, out=self.joints[k])
 
     def frames(self) -> _Frames:
-        """The recorded frames; the foot soles' lowest z is that of a box (the foot geoms are boxes), as
-        :func:`workers.motion.kinematics.geom_lowest_z` computes it: centre z - sum_j |R_zj| half-size_j."""
-        t = self.mat.shape[0]
-        mat = self.mat.reshape(t, 7, 3, 3)
-        low = self.gpos[..., 2] - np.einsum("tsj,sj->ts", np.abs(self.gmat.reshape(t, 2, 3, 3)[:, :, 2, :]),
-                                            self.ids.foot_size)
-        return _Frames(rot_pelvis=mat[:, 0], rot_torso=mat[:, 1], rot_head=mat[:, 2], torso_pos=self.pos[:, 1],
-                       chest=self.site[:, 0], root=self.site[:, 1], shoulder=self.pos[:, 3:5],
-                       elbow=self.pos[:, 5:7], hand=self.site[:, 2:4], knee_z=self.site[:, 4:6, 2],
-                       foot_low_z=low, joints=self.joints)
+        return _frames_of(self.ids, self.mat, self.pos, self.site, self.gpos, self.gmat, self.joints)
+
+
+def _frames_of(ids: _Ids, mat9: np.ndarray, pos: np.ndarray, site: np.ndarray, gpos: np.ndarray,
+               gmat: np.ndarray, joints: np.ndarray) -> _Frames:
+    """Recorded rows (T leading) as frames; the foot soles' lowest z is that of a box (the foot geoms are
+    boxes), as :func:`workers.motion.kinematics.geom_lowest_z` computes it: centre z - sum_j |R_zj| half-size_j."""
+    t = mat9.shape[0]
+    mat = mat9.reshape(t, 7, 3, 3)
+    low = gpos[..., 2] - np.einsum("tsj,sj->ts", np.abs(gmat.reshape(t, 2, 3, 3)[:, :, 2, :]), ids.foot_size)
+    return _Frames(rot_pelvis=mat[:, 0], rot_torso=mat[:, 1], rot_head=mat[:, 2], torso_pos=pos[:, 1],
+                   chest=site[:, 0], root=site[:, 1], shoulder=pos[:, 3:5], elbow=pos[:, 5:7], hand=site[:, 2:4],
+                   knee_z=site[:, 4:6, 2], foot_low_z=low, joints=joints)
 
 
 def _deg(x: np.ndarray) -> np.ndarray:
@@ -287,11 +290,53 @@ def angles_from_data(model: mujoco.MjModel, data: mujoco.MjData, index: BodyInde
                      cfg: AngleConfig | None = None) -> PostureAngles:
     """Posture angles (T = 1) of one worker in the current state of ``data`` (after ``mj_kinematics`` or a
     step); walking is read from the root's linear velocity in ``data.qvel``."""
-    cfg = AngleConfig() if cfg is None else cfg
-    rec = _Recorder(data, _Ids.of(model, index), 1)
-    rec.record(0)
-    speed = float(np.hypot(*data.qvel[index.qvel_root:index.qvel_root + 2]))
-    return _angles(rec.frames(), np.array([speed > cfg.walking_speed_mps]), cfg)
+    sampler = PostureSampler(model, index, cfg)
+    return sampler.angles([sampler.frame(data)])
+
+
+class PostureFrame(NamedTuple):
+    """One worker's raw kinematics in one state (what :func:`_angles` needs), copied out of ``data``."""
+
+    mat: np.ndarray  # (7, 9) pelvis, torso, head, upper arms, lower arms: orientations
+    pos: np.ndarray  # (7, 3) their positions
+    site: np.ndarray  # (6, 3) chest, root, hands, knees
+    gpos: np.ndarray  # (2, 3) foot geoms' centres
+    gmat: np.ndarray  # (2, 9) foot geoms' orientations
+    joints: np.ndarray  # (6,) elbow l/r, wrist l/r, knee l/r [rad]
+    walking: bool
+
+
+class PostureSampler:
+    """Posture frames of one worker of ``model``, taken now and turned into angles later, many at once.
+
+    :meth:`frame` only copies rows out of ``data`` (a few µs); :meth:`angles` computes the angles of a list
+    of frames in one vectorised pass, bit for bit what :func:`angles_from_data` gives frame by frame
+    (``tests/test_ergonomics.py``). The physics executor samples a tying worker's posture every 0.2 s and
+    scores the samples once per segment.
+    """
+
+    def __init__(self, model: mujoco.MjModel, index: BodyIndex, cfg: AngleConfig | None = None) -> None:
+        self.cfg = AngleConfig() if cfg is None else cfg
+        self.ids = _Ids.of(model, index)
+        self._v = (index.qvel_root, index.qvel_root + 2)
+        self._bodies = np.array([self.ids.pelvis, self.ids.torso, self.ids.head, *self.ids.upper_arm,
+                                 *self.ids.lower_arm], dtype=np.int64)
+        self._sites = np.array([self.ids.chest, self.ids.root, *self.ids.hand, *self.ids.knee], dtype=np.int64)
+
+    def frame(self, data: mujoco.MjData) -> PostureFrame:
+        """The current state of ``data`` (kinematics up to date)."""
+        ids, (v0, v1) = self.ids, self._v
+        speed = float(np.hypot(*data.qvel[v0:v1]))
+        return PostureFrame(data.xmat[self._bodies], data.xpos[self._bodies], data.site_xpos[self._sites],
+                            data.geom_xpos[ids.foot_geoms], data.geom_xmat[ids.foot_geoms],
+                            data.qpos[ids.q_all], speed > self.cfg.walking_speed_mps)
+
+    def angles(self, frames: list[PostureFrame]) -> PostureAngles:
+        """Posture angles of ``frames`` (T = len(frames)), in order."""
+        if not frames:
+            raise ConfigError("PostureSampler.angles needs at least one frame")
+        rows = (np.stack([f[k] for f in frames]) for k in range(6))
+        return _angles(_frames_of(self.ids, *rows), np.array([f.walking for f in frames]), self.cfg)
 
 
 def stack_angles(parts: list[PostureAngles]) -> PostureAngles:

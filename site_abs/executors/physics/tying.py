@@ -26,11 +26,10 @@ import numpy as np
 
 from site_abs.ergonomics import (
     EXPOSURE_FIELDS,
-    PostureAngles,
-    angles_from_data,
+    PostureFrame,
+    PostureSampler,
     frame_exposure,
     score_angles,
-    stack_angles,
 )
 from site_abs.executors.physics.tie_patches import PatchWork, TieArea, plan_patches
 from workers.body import JOINT_NAMES, NUM_JOINTS, joint_ranges, load_model, target_to_action
@@ -44,7 +43,7 @@ _KNEES = (JOINT_NAMES.index("knee_l"), JOINT_NAMES.index("knee_r"))
 #: Tie phases of a job (``recover``: fallen, held until it is reset; ``shift``: tie by tie, stepping to the
 #: next patch of the area, held kinematically).
 STATES = ("lower", "tie", "rise", "recover", "shift", "done")
-#: Sim time between ergonomic posture samples of a tying worker [s] (~5 Hz; a sample's angles cost ~0.4 ms).
+#: Sim time between ergonomic posture samples of a tying worker [s] (~5 Hz; a sample is a copy of its rows).
 #: Every control step in between counts the latest sample, so the averages stay step-weighted; the samples
 #: of an accumulator are scored together when its statistics are read (one ~2 ms scoring, not one per sample).
 ERGO_SAMPLE_S = 0.2
@@ -119,15 +118,19 @@ class PostureAcc:
     gt20: int = 0
     gt60: int = 0
     knee: float = 0.0
-    samples: list[PostureAngles] = field(default_factory=list)  # ergonomic samples (T = 1 each), in order
+    samples: list[PostureFrame] = field(default_factory=list)  # ergonomic posture samples, in order
     held: list[int] = field(default_factory=list)  # control steps each sample stands for
+    sampler: PostureSampler | None = None  # the worker's sampler that took them (turns them into angles)
 
-    def add(self, trunk_deg: float, knee_deg: float, sample: PostureAngles | None = None) -> None:
+    def add(self, trunk_deg: float, knee_deg: float, sample: PostureFrame | None = None,
+            sampler: PostureSampler | None = None) -> None:
         self.steps += 1
         self.gt20 += trunk_deg > 20.0
         self.gt60 += trunk_deg > 60.0
         self.knee += knee_deg
         if sample is not None:
+            if self.sampler is None:
+                self.sampler = sampler
             if self.samples and self.samples[-1] is sample:
                 self.held[-1] += 1
             else:
@@ -145,7 +148,9 @@ class PostureAcc:
         scored in one call; NaN when there are none."""
         if not self.samples:
             return (math.nan,) * _N_ERGO
-        values = frame_exposure(score_angles(stack_angles(self.samples), 1.0 / ERGO_SAMPLE_S))
+        if self.sampler is None:
+            raise ValueError("PostureAcc has posture samples but no sampler: pass it to add() with the first one")
+        values = frame_exposure(score_angles(self.sampler.angles(self.samples), 1.0 / ERGO_SAMPLE_S))
         w = np.asarray(self.held, dtype=np.float64)
         return tuple(float(v) for v in (w @ values) / w.sum())
 
@@ -178,11 +183,12 @@ class TieJob:
     recover_left_s: float = 0.0  # time left in the recovery hold [s]
     falls: int = 0  # falls during this job
     stall_s: float = 0.0  # time in the tie state without progress (hands out of the area) [s]
-    ergo: PostureAngles | None = None  # latest ergonomic posture sample, T = 1 (None: none yet)
+    ergo: PostureFrame | None = None  # latest ergonomic posture sample (None: none yet)
     ergo_age_s: float = math.inf  # sim time since it was taken [s]
     points: PatchWork | None = None  # tie by tie: the area's patches of tie points (None: one-point area)
     shift_left_s: float = 0.0  # tie by tie: time left in the side step to the next patch [s]
     _ik: mujoco.MjData | None = field(default=None, repr=False)  # scratch data of the reach IK
+    _sampler: PostureSampler | None = field(default=None, repr=False)  # this worker's posture sampler
 
     @staticmethod
     def make(agent: str, index: int, skill: Skill, area_index: int, tie_xyz: tuple[float, float, float],
@@ -289,14 +295,16 @@ class TieJob:
 
     def _record_posture(self, world: SiteWorld, dt: float) -> None:
         trunk, knee = posture(world, self.index)
+        if self._sampler is None:
+            self._sampler = PostureSampler(world.model, world.bodies[self.index])
         if self.ergo_age_s >= ERGO_SAMPLE_S - 1e-9:
-            self.ergo = angles_from_data(world.model, world.data, world.bodies[self.index])
+            self.ergo = self._sampler.frame(world.data)
             self.ergo_age_s = 0.0
         self.ergo_age_s += dt
         if self.state in self.phase_s:
             self.phase_s[self.state] += dt
-            self.phase_posture[self.state].add(trunk, knee, self.ergo)
-        self.segment.add(trunk, knee, self.ergo)
+            self.phase_posture[self.state].add(trunk, knee, self.ergo, self._sampler)
+        self.segment.add(trunk, knee, self.ergo, self._sampler)
 
     def _upright(self, world: SiteWorld) -> bool:
         root_z = float(world.data.xpos[world.bodies[self.index].root_body][2])
