@@ -55,7 +55,7 @@ from workers.training import (  # noqa: E402
 class Config(NamedTuple):
     """One row: a VecEnv, its env threads, torch's intra-op threads (rollouts, updates) and the env's step."""
 
-    vec: str  # "dummy" | "threaded" | "batched"
+    vec: str  # "dummy" | "threaded" | "batched" | "process"
     threads: int  # threads stepping the envs (1 for dummy)
     torch_threads: int  # during rollouts
     python_step: bool = False  # the skill env's Python reference step (the code before #17) instead of the native one
@@ -165,12 +165,23 @@ def raw_physics(envs: Sequence[Any], threads: int, steps: int, restore_every: in
 def measure(adapter: Any, preset: Any, cfg: Config, steps: int, raw_steps: int, raw_threads: int,
             gail: bool = True) -> Row:
     model, base, callback = build(adapter, preset, cfg, gail)
-    c0, t0 = time.process_time(), time.perf_counter()
+    c0, t0, k0 = time.process_time(), time.perf_counter(), _children_cpu()
     model.learn(total_timesteps=steps, callback=callback)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    raw, raw_cpu = raw_physics(base.envs, raw_threads, raw_steps)  # type: ignore[attr-defined]
-    base.close()
+    if cfg.vec == "process":  # the envs live in the worker processes: their CPU counts once they are reaped,
+        base.close()          # and the raw physics steps local copies of the same envs from their reset states
+        cpu += _children_cpu() - k0
+        local = [fn() for fn in adapter.env_fns(preset, 0)]
+        raw, raw_cpu = raw_physics(local, raw_threads, raw_steps)
+    else:
+        raw, raw_cpu = raw_physics(base.envs, raw_threads, raw_steps)  # type: ignore[attr-defined]
+        base.close()
     return Row(model.num_timesteps / wall, cpu / wall, raw, model.num_timesteps / cpu, raw_cpu)
+
+
+def _children_cpu() -> float:
+    t = os.times()
+    return t.children_user + t.children_system
 
 
 def gil_check(adapter: Any, preset: Any, repeat: int = 3) -> None:
@@ -300,7 +311,7 @@ def main() -> None:
     ap.add_argument("--spec", default="workers/skill_specs/rebar_tie.yaml", help="skill spec (its env is stepped)")
     ap.add_argument("--n-envs", type=int, default=None, help="override the preset's env count")
     ap.add_argument("--threads", type=int, nargs="+", default=[2], help="env threads of the threaded and batched rows")
-    ap.add_argument("--vec", nargs="+", default=["threaded", "batched"], choices=["threaded", "batched"],
+    ap.add_argument("--vec", nargs="+", default=["threaded", "batched"], choices=["threaded", "batched", "process"],
                     help="VecEnvs of the threaded rows (DummyVecEnv always runs first, as the baseline)")
     ap.add_argument("--update-threads", type=int, nargs="+", default=[1],
                     help="torch threads of the updates, per threaded/batched row")

@@ -1,5 +1,5 @@
 """``site-abs train SKILL_SPEC --preset NAME --steps N --seed S --out models/NAME [--resume] [--init-from MODEL]
-[--checkpoint-every N] [--vec-env dummy|threaded|batched] [--vec-threads N]
+[--checkpoint-every N] [--vec-env dummy|threaded|batched|process] [--vec-threads N]
 [--update-threads N]``."""
 
 from __future__ import annotations
@@ -25,12 +25,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--checkpoint-every", type=int, default=None, metavar="N",
                    help="samples between checkpoints in --out/ckpt (default: the preset's); a killed run resumed "
                         "with --resume loses at most this many samples (checkpoints are taken at rollout ends)")
-    p.add_argument("--vec-env", choices=["dummy", "threaded", "batched"], default=None,
+    p.add_argument("--vec-env", choices=["dummy", "threaded", "batched", "process"], default=None,
                    help="how the envs are stepped (default: the preset's): batched = all envs in one native call on "
                         "--vec-threads threads (tying skills); threaded = each env's step on a thread pool; dummy = "
-                        "SB3 DummyVecEnv. All give the same rollouts bit for bit")
+                        "SB3 DummyVecEnv; process = forked processes, each stepping its share of the envs (envs whose "
+                        "step is mostly Python: the walk). All give the same rollouts bit for bit")
     p.add_argument("--vec-threads", type=int, default=None, metavar="N",
-                   help="threads that step the envs (batched, threaded), the calling one included (default: the preset's)")
+                   help="threads that step the envs (batched, threaded; the calling one included) or processes (process) "
+                        "(default: the preset's)")
     p.add_argument("--update-threads", type=int, default=None, metavar="N",
                    help="torch threads of the PPO and discriminator updates (default: the preset's; same results)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -54,6 +54,11 @@ class WalkAdapter(TrainingAdapter):
     def w_imitation(self) -> float:
         return float(self.spec.env.reward.w_imitation)
 
+    def shared_state(self, preset: Preset) -> str | None:
+        if self.spec.env.assist.schedule == "adaptive":
+            return "the adaptive assistance curriculum (assist.schedule: adaptive), one strength for all envs"
+        return None
+
     def env_fns(self, preset: Preset, seed: int) -> list[Callable[[], gym.Env]]:
         from workers.locomotion.assist import AssistCurriculum
         from workers.locomotion.walk_env import WalkEnv

@@ -26,6 +26,11 @@ class TrainingAdapter(ABC):
 
     pairing: Pairing = "transition"
 
+    def shared_state(self, preset: Preset) -> str | None:
+        """What the envs of ``preset`` share that changes their numbers (None: nothing). Such envs must step
+        in one process: ``vec_env: process`` is refused for them."""
+        return None
+
     @property
     @abstractmethod
     def feature_slice(self) -> slice:
@@ -80,6 +85,11 @@ class HumanoidTieAdapter(TrainingAdapter):
     @property
     def w_imitation(self) -> float:
         return float(self.spec.env.reward.w_imitation)
+
+    def shared_state(self, preset: Preset) -> str | None:
+        if self.spec.env.height_sampling.mode == "adaptive":
+            return "the adaptive height sampler (height_sampling: adaptive), one for all envs"
+        return None
 
     def env_fns(self, preset: Preset, seed: int) -> list[Callable[[], gym.Env]]:
         from workers.height_sampling import AdaptiveHeights

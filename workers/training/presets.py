@@ -44,17 +44,18 @@ class Preset:
     # torch intra-op threads for the PPO and discriminator updates (minibatches of batch_size rows), when the
     # envs are idle: the same bits as one thread (tests/test_batched_vec.py), faster where a core is free.
     update_threads: int = 1
-    # "dummy" (SB3 DummyVecEnv), "threaded" (workers.training.threaded_vec) or "batched"
-    # (workers.training.batched_vec: all envs in one native call, GIL released; SkillEnv only): the same
+    # "dummy" (SB3 DummyVecEnv), "threaded" (workers.training.threaded_vec), "batched"
+    # (workers.training.batched_vec: all envs in one native call, GIL released; SkillEnv only) or "process"
+    # (workers.training.process_vec: forked processes, for envs whose step is mostly Python): the same
     # rollouts bit for bit. Measured in benchmarks/bench_train.py (README section (g)).
     vec_env: str = "dummy"
-    vec_threads: int = 2  # threads that step the envs with vec_env "threaded"/"batched" (the calling thread counts)
+    vec_threads: int = 2  # threads (processes with "process") that step the envs; with "threaded"/"batched" the calling thread counts
     obs_norm_update: bool = True  # keep updating the observation normaliser from rollouts (False: frozen at the demos')
 
     def __post_init__(self) -> None:
-        if self.vec_env not in ("dummy", "threaded", "batched"):
+        if self.vec_env not in ("dummy", "threaded", "batched", "process"):
             raise ConfigError(f"preset {self.name!r}: vec_env {self.vec_env!r} is not one of 'dummy', 'threaded', "
-                              "'batched'")
+                              "'batched', 'process'")
         for name in ("vec_threads", "torch_threads", "update_threads"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"preset {self.name!r}: {name} must be >= 1, got {getattr(self, name)}")
@@ -141,7 +142,10 @@ FAST8 = replace(FAST, name="fast8", ppo=replace(FAST.ppo, n_envs=8, n_steps=512)
 # and target_kl 0.03 keeps KL ~0.027, clip fraction ~0.21. Wider exploration (log-std -1.2) for balance.
 WALK = replace(FAST8, name="walk", ppo=replace(FAST8.ppo, n_epochs=5, batch_size=512, learning_rate=1e-4,
                                                  log_std_init=-1.2, target_kl=0.03), checkpoint_every=200_000,
-               vec_env="dummy")  # the walk env has no native batch step
+               # The walk env's step is mostly Python: its envs step in two processes (this one and a forked
+               # worker), two torch threads in the updates; the same rollouts bit for bit as DummyVecEnv, 1.69x its
+               # samples/s (benchmarks/bench_train.py --spec workers/skill_specs/walk.yaml --preset walk, section (g)).
+               vec_env="process", vec_threads=2, update_threads=2)
 
 PRESETS: dict[str, Preset] = {p.name: p for p in (PAPER, FAST, FAST4, FAST8, ARM, WALK)}
 

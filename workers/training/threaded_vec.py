@@ -28,12 +28,13 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
 from workers.errors import ConfigError
 
-VEC_ENVS = ("dummy", "threaded", "batched")  # the VecEnvs a preset can name
+VEC_ENVS = ("dummy", "threaded", "batched", "process")  # the VecEnvs a preset can name
 
 
 def make_vec_env(env_fns: list[Callable[[], gym.Env]], kind: str, n_threads: int = 2) -> VecEnv:
     """``DummyVecEnv`` (``kind="dummy"``), :class:`ThreadedVecEnv` or
-    :class:`~workers.training.batched_vec.BatchedVecEnv` on ``n_threads`` threads."""
+    :class:`~workers.training.batched_vec.BatchedVecEnv` on ``n_threads`` threads, or
+    :class:`~workers.training.process_vec.ProcessVecEnv` in ``n_threads`` processes."""
     if kind == "dummy":
         return DummyVecEnv(env_fns)
     if kind == "threaded":
@@ -42,6 +43,10 @@ def make_vec_env(env_fns: list[Callable[[], gym.Env]], kind: str, n_threads: int
         from workers.training.batched_vec import BatchedVecEnv
 
         return BatchedVecEnv(env_fns, n_threads)
+    if kind == "process":
+        from workers.training.process_vec import ProcessVecEnv
+
+        return ProcessVecEnv(env_fns, n_threads)
     raise ConfigError(f"unknown VecEnv {kind!r}; valid: {list(VEC_ENVS)}")
 
 

@@ -14,7 +14,8 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-from workers.errors import ModelFileError
+from workers.errors import ConfigError, ModelFileError
+from workers.training.adapter import TrainingAdapter
 from workers.training.bc import behaviour_clone
 from workers.training.checkpoint import (
     CheckpointDir,
@@ -45,14 +46,15 @@ def _obs_rms(venv: VecNormalize) -> RunningMeanStd:
     return cast(RunningMeanStd, venv.obs_rms)
 
 
-def _build(req: TrainRequest) -> TrainSession:
+def _build(req: TrainRequest, adapter: TrainingAdapter | None = None) -> TrainSession:
     torch.set_num_threads(req.preset.torch_threads)
     # The discriminator's initial weights come from torch's global generator, which PPO seeds only later:
     # seed it here, so one command and seed give one set of weights on one machine.
     torch.manual_seed(req.seed)
     rng = np.random.default_rng(req.seed)
     preset = req.preset
-    adapter = req.spec.make_adapter()
+    adapter = req.spec.make_adapter() if adapter is None else adapter
+    _check_vec_env(req, adapter)
     base: VecEnv = make_vec_env(adapter.env_fns(preset, req.seed), preset.vec_env, preset.vec_threads)
     disc = wrapper = None
     if preset.method in ("gail", "bc_gail"):
@@ -89,6 +91,13 @@ def _build(req: TrainRequest) -> TrainSession:
         history.append({"samples": 0, "bc_loss_first": losses[0], "bc_loss_last": losses[-1],
                         "bc_pairs": int(bc.obs.shape[0]), "bc_wall_s": time.time() - t0})
     return TrainSession(model, venv, disc, wrapper, adapter, history, 0.0, init)
+
+
+def _check_vec_env(req: TrainRequest, adapter: TrainingAdapter) -> None:
+    shared = adapter.shared_state(req.preset) if req.preset.vec_env == "process" else None
+    if shared is not None:
+        raise ConfigError(f"{getattr(req.spec, 'source', 'the spec')}: vec_env 'process' steps the envs in separate "
+                          f"processes, but they share {shared}; fix: use --vec-env threaded")
 
 
 def _save_checkpoint(sess: TrainSession, ck: CheckpointDir) -> Path:
@@ -234,13 +243,13 @@ def train(req: TrainRequest) -> Path:
     """Run training and write the model folder ``req.out``; returns it."""
     check_model_out(req.out)
     if getattr(req.spec, "selection", None) is not None and req.validator is None and req.preset.method != "bc":
-        from workers.errors import ConfigError
-
         raise ConfigError(f"{getattr(req.spec, 'source', 'the spec')}: field 'selection' needs validation rollouts, "
                           "and this training request has no validator; fix: train with `site-abs train`, or pass "
                           "validator=workers.skills.validate_tie_candidate")
+    adapter = req.spec.make_adapter()
+    _check_vec_env(req, adapter)  # before anything is written
     req.out.mkdir(parents=True, exist_ok=True)
-    sess = _build(req)
+    sess = _build(req, adapter)
     ck = CheckpointDir(req.out)
     latest = ck.latest() if req.resume else None
     if latest is not None:
