@@ -21,14 +21,14 @@ import torch
 
 from workers.locomotion import WalkSkill
 from workers.locomotion.course import random_course
-from workers.locomotion.walk_env import WalkEnv
+from workers.locomotion.walk_env import WalkEnv, walk_obs_dim
 
 SEED0 = 7_000_000
 
 
 def _policy(ckpt: Path, env: WalkEnv, cycle) -> WalkSkill:
     """The checkpoint's actor as a WalkSkill (its ``act`` is the executor's deterministic forward pass)."""
-    layers, mean, std = WalkSkill.load_actor(ckpt)
+    layers, mean, std = WalkSkill.load_actor(ckpt, walk_obs_dim(env.cfg))
     return WalkSkill(ckpt, layers, mean, std, env.cfg, cycle)
 
 

@@ -21,7 +21,7 @@ import torch
 from workers.locomotion import WalkSkill
 from workers.locomotion.assist import AssistConfig
 from workers.locomotion.course import Course
-from workers.locomotion.walk_env import WalkEnv
+from workers.locomotion.walk_env import WalkEnv, walk_obs_dim
 from workers.training.spec import load_skill_spec
 
 COURSES = {
@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     spec = load_skill_spec(a.spec)
     adapter = spec.make_adapter()
     env = WalkEnv(dataclasses.replace(spec.env, rsi_prob=0.0, assist=AssistConfig()), adapter.cycle, adapter.starts)
-    layers, mean, std = WalkSkill.load_actor(a.model)
+    layers, mean, std = WalkSkill.load_actor(a.model, walk_obs_dim(spec.env))
     skill = WalkSkill(a.model, layers, mean, std, env.cfg, adapter.cycle)
     print(f"{'course':12s} {'start':9s} {'t_s':>5s} {'progress':>8s} {'fell':>5s} {'reached':>7s} "
           f"{'speed':>6s} {'v_ref':>6s} {'v_path':>6s}")

@@ -3,6 +3,7 @@ chooser, and the physics with zero residual (the reference itself turns in place
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 
@@ -135,3 +136,42 @@ def test_mid_walk_starts_continue_the_planned_cycle(family: stepping.StepFamily)
             done = term or trunc
         standing.append(info["t"])
     assert float(np.median(standing)) > 1.5
+
+
+def test_the_observed_reference_is_the_step_the_residual_corrects_in_the_env_and_the_executor(
+        family: stepping.StepFamily) -> None:
+    """With ``observe_reference`` the observation ends with the reference joints the next action's residual is
+    added to (a turn in place and a walk differ there, not in the phase); the executor's controller builds the
+    same observation as the env for the same body state, and without the option the observation is as before."""
+    from pathlib import Path
+
+    from workers.body import NUM_JOINTS
+    from workers.locomotion.policy import WalkController, WalkSkill
+    from workers.locomotion.walk_env import WALK_OBS_DIM, walk_obs_dim
+    from workers.observation import WorkerBatch, motion_features_batch
+
+    base = dataclasses.replace(WalkEnvConfig(), command=dataclasses.replace(WalkEnvConfig().command,
+                                                                           reference="planned_family"))
+    cfg = dataclasses.replace(base, observe_reference=True)
+    assert walk_obs_dim(base) == WALK_OBS_DIM and walk_obs_dim(cfg) == WALK_OBS_DIM + NUM_JOINTS
+    env, plain = WalkEnv(cfg, family), WalkEnv(base, family)
+    assert env.observation_space.shape == (WALK_OBS_DIM + NUM_JOINTS,)
+    course = Course(np.array([[0.0, 0.0], [6.0, 0.0]]), math.pi)  # facing away: it turns in place first
+    obs, _ = env.reset(seed=0, options={"course": course, "rsi": False})
+    plain_obs, _ = plain.reset(seed=0, options={"course": course, "rsi": False})
+    np.testing.assert_array_equal(obs[:WALK_OBS_DIM], plain_obs)
+    np.testing.assert_array_equal(obs[WALK_OBS_DIM:], env.reference().astype(np.float32))
+    skill = WalkSkill(Path("."), [], np.zeros(walk_obs_dim(cfg)), np.ones(walk_obs_dim(cfg)), cfg, family)
+    ctl = WalkController(skill, 1)
+    ctl.start(0, course.points)
+    ctl.states[0] = copy.deepcopy(env.state)  # the controller takes over the env's command state
+    seen = set()
+    for _ in range(60):
+        want, _, term, trunc, _ = env.step(np.zeros(28))
+        assert not (term or trunc)
+        motion = motion_features_batch(env.data, WorkerBatch.of([env.idx]))
+        xy, yaw = env.root_xy_yaw()
+        got = ctl.observations(motion, xy[None], np.array([yaw]))  # advances its copy as the env advanced its own
+        np.testing.assert_array_equal(got[0], want)
+        seen.add(round(float(stepping.step_params(env.state.stepper, family)[0]), 3))
+    assert 0.0 in seen  # the turn in place was observed

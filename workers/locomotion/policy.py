@@ -32,7 +32,7 @@ from workers.locomotion.command import COMMAND_DIM, CommandState
 from workers.locomotion.cycle import GaitCycle
 from workers.locomotion.spec import env_config_from_dict
 from workers.locomotion.stepping import StepFamily
-from workers.locomotion.walk_env import WALK_OBS_DIM, WalkEnv, WalkEnvConfig, pd_targets
+from workers.locomotion.walk_env import WALK_OBS_DIM, WalkEnv, WalkEnvConfig, pd_targets, walk_obs_dim
 from workers.observation import MOTION_DIM
 from workers.training import load_tensors, verify_manifest
 
@@ -52,8 +52,8 @@ class WalkSkill:
 
     folder: Path
     layers: list[tuple[torch.Tensor, torch.Tensor]]  # actor (weight, bias); tanh between layers
-    obs_mean: np.ndarray  # (WALK_OBS_DIM,)
-    obs_std: np.ndarray  # (WALK_OBS_DIM,)
+    obs_mean: np.ndarray  # (walk_obs_dim(env_config),)
+    obs_std: np.ndarray  # (walk_obs_dim(env_config),)
     env_config: WalkEnvConfig
     cycle: GaitCycle | StepFamily  # the reference: a gait cycle, or the planned step family
     training: dict[str, Any] = field(default_factory=dict)
@@ -83,19 +83,21 @@ class WalkSkill:
         if (env_config.command.reference == "planned_family") != family:
             raise ModelFileError(f"{folder}: training.json's command.reference is {env_config.command.reference!r} "
                                  f"but the folder holds {ref_file}; re-train the walk or restore the folder")
-        layers, mean, std = WalkSkill.load_actor(folder)
+        layers, mean, std = WalkSkill.load_actor(folder, walk_obs_dim(env_config))
         return WalkSkill(folder, layers, mean, std, env_config, cycle, training)
 
     @staticmethod
-    def load_actor(folder: Path) -> tuple[list[tuple[torch.Tensor, torch.Tensor]], np.ndarray, np.ndarray]:
+    def load_actor(folder: Path, obs_dim: int = WALK_OBS_DIM
+                   ) -> tuple[list[tuple[torch.Tensor, torch.Tensor]], np.ndarray, np.ndarray]:
         """The actor's (weight, bias) layers and the observation normaliser's mean and std from ``folder``'s
-        ``policy.safetensors`` and ``obs_norm.safetensors`` (a model folder or a training checkpoint)."""
+        ``policy.safetensors`` and ``obs_norm.safetensors`` (a model folder or a training checkpoint);
+        ``obs_dim``: the observation length of its env config (:func:`walk_obs_dim`)."""
         state = load_tensors(folder / "policy.safetensors")
         names = sorted(k for k in state if k.startswith("mlp_extractor.policy_net.") and k.endswith(".weight"))
         layers = [(state[k], state[k[:-6] + "bias"]) for k in names]
         layers.append((state["action_net.weight"], state["action_net.bias"]))
-        if layers[0][0].shape[1] != WALK_OBS_DIM or layers[-1][0].shape[0] != NUM_JOINTS:
-            raise ModelFileError(f"{folder / 'policy.safetensors'}: not a walking policy ({WALK_OBS_DIM} inputs, "
+        if layers[0][0].shape[1] != obs_dim or layers[-1][0].shape[0] != NUM_JOINTS:
+            raise ModelFileError(f"{folder / 'policy.safetensors'}: not a walking policy ({obs_dim} inputs, "
                                  f"{NUM_JOINTS} outputs expected)")
         norm = load_tensors(folder / "obs_norm.safetensors")
         mean = norm["mean"].double().numpy()
@@ -104,7 +106,7 @@ class WalkSkill:
 
     @torch.no_grad()
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """Deterministic actions (B, 28) for raw observations (B, WALK_OBS_DIM)."""
+        """Deterministic actions (B, 28) for raw observations (B, walk_obs_dim(env_config))."""
         x = torch.as_tensor(np.clip((np.atleast_2d(obs) - self.obs_mean) / self.obs_std, -10, 10), dtype=torch.float32)
         for k, (w, b) in enumerate(self.layers):
             x = torch.nn.functional.linear(x, w, b)
@@ -151,16 +153,19 @@ class WalkController:
         return np.array([s is not None for s in self.states])
 
     def observations(self, motion: np.ndarray, root_xy: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-        """Policy observations (N, WALK_OBS_DIM) after advancing every active worker's command state."""
+        """Policy observations (N, walk_obs_dim) after advancing every active worker's command state (the
+        reference block, with ``observe_reference``, is the reference of this step, as in the env)."""
         c = self.skill.env_config
         family = self.skill.cycle if isinstance(self.skill.cycle, StepFamily) else None
-        obs = np.zeros((self.n, WALK_OBS_DIM), dtype=np.float32)
-        obs[:, COMMAND_DIM:] = motion[:, :MOTION_DIM]
+        obs = np.zeros((self.n, walk_obs_dim(c)), dtype=np.float32)
+        obs[:, COMMAND_DIM:WALK_OBS_DIM] = motion[:, :MOTION_DIM]
         for i, st in enumerate(self.states):
             if st is None:
                 continue
             cmd.advance(st, root_xy[i], float(yaw[i]), c.control_dt, c.command, family)
             obs[i, :COMMAND_DIM] = cmd.features(st, root_xy[i], float(yaw[i]), c.command)
+            if c.observe_reference:
+                obs[i, WALK_OBS_DIM:] = cmd.reference_joints(st, c.command, self.skill.cycle)
         return obs
 
     def step(self, motion: np.ndarray, root_xy: np.ndarray, yaw: np.ndarray,

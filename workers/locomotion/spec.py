@@ -120,6 +120,7 @@ class _WalkSpec(BaseModel):
     reward: _Reward = _Reward()
     assist: _Assist = _Assist()
     time_limit: _TimeLimit = _TimeLimit()
+    observe_reference: bool = False  # the reference joints the residual is added to, in the observation
     demonstrations: _Demos
     preset: str = "fast8"
 
@@ -192,6 +193,7 @@ def walk_env_config(s: _WalkSpec) -> WalkEnvConfig:
                                 speed_target=s.reward.speed_target, w_turn=s.reward.w_turn,
                                 turn_sigma=s.reward.turn_sigma, turn_floor=s.reward.turn_floor),
         time_limit_speed=s.time_limit.speed_mps, time_slack_s=s.time_limit.slack_s,
+        observe_reference=s.observe_reference,
     )
 
 

@@ -27,17 +27,18 @@ Policy = Callable[[np.ndarray], np.ndarray]
 def policy_transitions(env: WalkEnv, policy: Policy, seeds: list[int]) -> np.ndarray:
     """Transitions of the policy's motion features over the courses of ``seeds``, (M, 2·MOTION_DIM)."""
     from workers.locomotion.command import COMMAND_DIM
+    from workers.locomotion.walk_env import WALK_OBS_DIM
 
     rows = []
     for seed in seeds:
         course = random_course(np.random.default_rng(seed), env.cfg.course.evaluation())
         obs, _ = env.reset(seed=seed, options={"course": course, "rsi": False})
-        prev = obs[COMMAND_DIM:].astype(np.float64)
+        prev = obs[COMMAND_DIM:WALK_OBS_DIM].astype(np.float64)
         done = False
         while not done:
             obs, _, term, trunc, _ = env.step(policy(obs[None])[0])
             done = term or trunc
-            cur = obs[COMMAND_DIM:].astype(np.float64)
+            cur = obs[COMMAND_DIM:WALK_OBS_DIM].astype(np.float64)
             if not term:  # a fall's last observation may be the zero vector of an unstable state
                 rows.append(np.concatenate([prev, cur]))
             prev = cur

@@ -2,7 +2,9 @@
 
 Observation: ``[command (COMMAND_DIM), motion (MOTION_DIM)]`` — the command of
 :mod:`workers.locomotion.command` and the shared motion features of :mod:`workers.observation` (the
-discriminator sees the motion part only). Action: 28 PD targets, a residual on the phase-driven
+discriminator sees the motion part only) — and, with ``observe_reference``, the reference joints (28) that
+the next action's residual is added to: the policy then sees which planned step (length, turn, start, stop)
+it corrects, which the phase and the reference speed alone do not say. Action: 28 PD targets, a residual on the phase-driven
 procedural gait (``residual``, DReCon-like) or absolute targets normalised to the joint ranges
 (``absolute``, AMP-like). Reward: the task terms of :mod:`workers.locomotion.reward` in
 ``info["reward_terms"]`` (the GAIL wrapper adds ``imitation``). Episodes end on a fall (terminated),
@@ -42,7 +44,12 @@ from workers.locomotion.stepping import StepFamily
 from workers.observation import MOTION_DIM, motion_features
 
 ActionMode = Literal["absolute", "residual"]
-WALK_OBS_DIM = COMMAND_DIM + MOTION_DIM
+WALK_OBS_DIM = COMMAND_DIM + MOTION_DIM  # without the reference block (observe_reference: False)
+
+
+def walk_obs_dim(cfg: WalkEnvConfig) -> int:
+    """The observation's length for ``cfg``: command, motion and (``observe_reference``) the reference joints."""
+    return WALK_OBS_DIM + (NUM_JOINTS if cfg.observe_reference else 0)
 
 
 @dataclass(frozen=True)
@@ -66,6 +73,7 @@ class WalkEnvConfig:
     course: CourseConfig = field(default_factory=CourseConfig)
     command: CommandConfig = field(default_factory=CommandConfig)
     reward: WalkRewardConfig = field(default_factory=WalkRewardConfig)
+    observe_reference: bool = False  # append the reference joints the residual is added to (28) to the observation
 
     @functools.cached_property
     def residual_scales(self) -> np.ndarray:
@@ -119,7 +127,8 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
         bad[self._floor] = False
         self._bad_ground = bad
         self._ranges = joint_ranges()
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(WALK_OBS_DIM,), dtype=np.float32)
+        self.obs_dim = walk_obs_dim(self.cfg)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(self.obs_dim,), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(NUM_JOINTS,), dtype=np.float32)
         self.course = Course(np.array([[0.0, 0.0], [1.0, 0.0]]), 0.0)
         self.state = CommandState.start(self.course.points)
@@ -274,7 +283,7 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
                 info["assist_strength"] = self.curriculum.strength
                 if self._assisted:
                     self.curriculum.episode_end(terminated)
-        obs = self._obs() if not unstable else np.zeros(WALK_OBS_DIM, dtype=np.float32)
+        obs = self._obs() if not unstable else np.zeros(self.obs_dim, dtype=np.float32)
         return obs, reward, terminated, truncated, info
 
     def _ref_rate(self, st: CommandState) -> float:
@@ -321,9 +330,11 @@ class WalkEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _obs(self) -> np.ndarray:
         xy, yaw = self.root_xy_yaw()
-        out = np.empty(WALK_OBS_DIM, dtype=np.float32)
+        out = np.empty(self.obs_dim, dtype=np.float32)
         out[:COMMAND_DIM] = cmd.features(self.state, xy, yaw, self.cfg.command)
-        out[COMMAND_DIM:] = motion_features(self.data, self.idx)
+        out[COMMAND_DIM:WALK_OBS_DIM] = motion_features(self.data, self.idx)
+        if self.cfg.observe_reference:
+            out[WALK_OBS_DIM:] = self._ref
         return out
 
 
