@@ -147,7 +147,12 @@ WALK = replace(FAST8, name="walk", ppo=replace(FAST8.ppo, n_epochs=5, batch_size
                # samples/s (benchmarks/bench_train.py --spec workers/skill_specs/walk.yaml --preset walk, section (g)).
                vec_env="process", vec_threads=2, update_threads=2)
 
-PRESETS: dict[str, Preset] = {p.name: p for p in (PAPER, FAST, FAST4, FAST8, ARM, WALK)}
+# The walk with a quieter start (session 13): with the walk preset's log-std -1.2 the zero-mean residual's
+# noise topples the planned steps within ~1 s where the reference alone stands ~5.7 s (models/walk/NOTES.md);
+# -2.0 (the tying presets') keeps more of the reference's own balance while PPO starts.
+WALK_QUIET = replace(WALK, name="walk_quiet", ppo=replace(WALK.ppo, log_std_init=-2.0))
+
+PRESETS: dict[str, Preset] = {p.name: p for p in (PAPER, FAST, FAST4, FAST8, ARM, WALK, WALK_QUIET)}
 
 
 def get_preset(name: str, method: str | None = None) -> Preset:
