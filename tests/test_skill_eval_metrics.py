@@ -41,6 +41,30 @@ def test_effort_jerk_and_tie_distance_are_measured() -> None:
     assert row["tie_hand_dist_m"] == calm.tie_hand_dist_m
 
 
+def test_lowering_and_rise_are_measured_as_the_real_bends_phases_are() -> None:
+    """The posture timing applies the bend importer's phase detector to the body's root height: for the shipped
+    skill at a slab height it tracks its kinematic reference measured the same way (the body lags a little), and
+    it is far shorter than the reference's phase spans (which the detector's thresholds trim)."""
+    from workers.motion import PHASE_ORDER
+    from workers.motion.retarget.bends import bend_phases
+
+    skill = Skill.load(ROOT / "models" / "rebar_tie")
+    env = skill.make_env()
+    r = run_episode(env, skill.act, 0.15, seed=3)
+    assert not r.fell and math.isfinite(r.lower_posture_s) and math.isfinite(r.rise_posture_s)
+    ref = skill.library.reference(0.15, env.cfg.control_dt)
+    ph = bend_phases(ref.qpos[:, 2])
+    ref_lower = (ph["lower"][1] - ph["lower"][0]) * ref.dt
+    ref_rise = (ph["rise"][1] - ph["rise"][0]) * ref.dt
+    assert ref_lower - 0.1 <= r.lower_posture_s <= ref_lower + 0.4
+    assert ref_rise - 0.1 <= r.rise_posture_s <= ref_rise + 0.4
+    k = PHASE_ORDER.index("lower")
+    span = float(ref.phase_times[k + 1] - ref.phase_times[k])  # the reference's lowering phase span
+    assert r.lower_posture_s < 0.75 * span
+    row = summarise([r], env)["0.15"]
+    assert row["lower_posture_s"] == r.lower_posture_s and row["rise_posture_s"] == r.rise_posture_s
+
+
 def test_card_means_skip_missing_values() -> None:
     rows = [{"jerk": 10.0}, {"jerk": None}, {}, {"jerk": 20.0}]
     assert _mean_of(rows, "jerk") == 15.0

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import mannwhitneyu
 
+from workers.motion.retarget.bends import bend_phases
 from workers.skill_env import SkillEnv
 
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -30,6 +31,12 @@ class EpisodeResult:
     jerk: float = float("nan")  # RMS over steps and joints of the joint jerk (3rd difference / dt³) [rad/s³]
     lower_s: float = float("nan")  # from the start until both hands are first in the work area [s]
     rise_s: float = float("nan")  # from the area's finish until the root is back at 95 % of standing height [s]
+    # The lowering and the rise as the real bends' phases are measured (workers.motion.retarget.bends.bend_phases
+    # on the root height: lowering from the last standing frame, within 10 % of the drop below the top, to the
+    # first frame within 15 % of the drop above the lowest point; the rise back up to standing); NaN after a fall
+    # or when the root does not go down once [s].
+    lower_posture_s: float = float("nan")
+    rise_posture_s: float = float("nan")
     ties: int = 0  # tie mode: tie points in the episode (0 = one-point area)
     ties_done: int = 0  # tie mode: tie points tied (each within the reach tolerance of the tool hand)
     tie_s: tuple[float, ...] = ()  # tie mode: time from one finished tie to the next (reach + cycle) [s]
@@ -57,6 +64,7 @@ def run_episode(env: SkillEnv, policy: Policy, height: float, seed: int,
     stand_z = 0.95 * float(env.reference.qpos[0, 2])  # the reference's standing root height, 5 % slack
     root = env.data.xpos[env.idx.root_body]
     lower, rise = float("nan"), float("nan")
+    root_z = [float(root[2])]
     tool_min: list[float] = []  # tie mode: closest approach per tie point so far
     while not done:
         obs, _, term, trunc, info = env.step(policy(obs[None])[0])
@@ -78,6 +86,7 @@ def run_episode(env: SkillEnv, policy: Policy, height: float, seed: int,
         elif not np.isnan(completion) and np.isnan(rise) and float(root[2]) >= stand_z:
             rise = now - completion
         done = term or trunc
+        root_z.append(float(root[2]))
         if not np.all(np.isfinite(data.qpos)):  # an unstable step: no effort or jerk from its numbers
             continue
         force = data.actuator_force
@@ -98,11 +107,14 @@ def run_episode(env: SkillEnv, policy: Policy, height: float, seed: int,
         ties = {"ties": int(info["ties"]), "ties_done": int(info["ties_done"]), "tie_s": tie_s,
                 "reach_s": tuple(x - cycle for x in tie_s), "tool_min_dist_m": tuple(tool_min),
                 "spacing_m": _spacing(env)}
+    phases = {} if info["fallen"] or not np.all(np.isfinite(root_z)) else bend_phases(np.asarray(root_z))
+    posture = {"lower_posture_s": (phases["lower"][1] - phases["lower"][0]) * dt,
+               "rise_posture_s": (phases["rise"][1] - phases["rise"][0]) * dt} if phases else {}
     return EpisodeResult(height, seed, bool(info.get("is_success", False)), bool(info["fallen"]),
                          bool(info["progress"] >= 1.0), completion, min_dist, steps,
                          float(np.median(tie_dist)) if tie_dist else float("nan"),
                          float(np.sqrt(torque_sq / torque_n)) if torque_n else float("nan"),
-                         float(np.sqrt(jerk_sq / jerk_n)) if jerk_n else float("nan"), lower, rise, **ties)
+                         float(np.sqrt(jerk_sq / jerk_n)) if jerk_n else float("nan"), lower, rise, **posture, **ties)
 
 
 def _spacing(env: SkillEnv) -> float:
@@ -154,6 +166,8 @@ def summarise(results: Sequence[EpisodeResult], env: SkillEnv, decimals: int = 2
             "jerk": _nanmedian([r.jerk for r in rs]),
             "lower_s": _nanmedian([r.lower_s for r in rs]),
             "rise_s": _nanmedian([r.rise_s for r in rs]),
+            "lower_posture_s": _nanmedian([r.lower_posture_s for r in rs]),
+            "rise_posture_s": _nanmedian([r.rise_posture_s for r in rs]),
             "episodes": len(rs),
         }
         if any(r.ties for r in rs):  # tie mode: the tie points

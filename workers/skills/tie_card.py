@@ -33,8 +33,17 @@ def tie_bands(results: Sequence[EpisodeResult]) -> dict[str, dict[str, float | N
         ts, rc = [x for r in rs for x in r.tie_s], [x for r in rs for x in r.reach_s]
         out[name] = {"ties": n, "ties_done_rate": sum(r.ties_done for r in rs) / n, "tool_within_3cm_rate": near / n,
                      "median_tie_s": float(np.median(ts)) if ts else None,
-                     "median_reach_s": float(np.median(rc)) if rc else None}
+                     "median_reach_s": float(np.median(rc)) if rc else None,
+                     "lower_s": _median([r.lower_s for r in rs]),
+                     "lower_posture_s": _median([r.lower_posture_s for r in rs]),
+                     "rise_posture_s": _median([r.rise_posture_s for r in rs])}
     return out
+
+
+def _median(values: Sequence[float]) -> float | None:
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    return float(np.median(x)) if len(x) else None
 
 
 def tie_lines(m: dict[str, Any], skill: Skill) -> list[str]:
@@ -62,4 +71,14 @@ def tie_lines(m: dict[str, Any], skill: Skill) -> list[str]:
         for name, b in bands.items():
             out.append(f"| {name} | {b['ties']} | {b['ties_done_rate']:.2f} | {b['tool_within_3cm_rate']:.2f} | "
                        f"{fmt(b['median_tie_s'])} | {fmt(b['median_reach_s'])} |")
+        if any(b.get("lower_posture_s") is not None for b in bands.values()):
+            out += ["", "Lowering and rise by band, median over the episodes without a fall. *Posture* is measured as the "
+                    "real bends' phases are (the root height: lowering from the last standing frame to within 15 % of "
+                    "the drop above the lowest point, rise back to standing; `workers.motion.retarget.bends`); "
+                    "*hands* is from the start to both hands in the work area. Real CMU bends: "
+                    "`python benchmarks/tie_timing.py`.", "",
+                    "| band [m] | lowering, posture [s] | rise, posture [s] | lowering, hands [s] |", "|---|---|---|---|"]
+            for name, b in bands.items():
+                out.append(f"| {name} | {fmt(b.get('lower_posture_s'))} | {fmt(b.get('rise_posture_s'))} | "
+                           f"{fmt(b.get('lower_s'))} |")
     return out
