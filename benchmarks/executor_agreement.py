@@ -1,6 +1,6 @@
 """Surrogate against physics on the same scenario and seeds: makespan, ties per worker-hour, conflicts, time use.
 
-    OMP_NUM_THREADS=1 python benchmarks/executor_agreement.py schedules/physics_workday.yaml [-n 5]
+    OMP_NUM_THREADS=1 python benchmarks/executor_agreement.py schedules/physics_workday.yaml [-n 5] [--per-run]
 
 Runs the scenario's base variant ``n`` times with each executor (seeds ``seed + r``, the physics executor
 as written in the scenario) and prints per metric the two means, the relative difference (surrogate −
@@ -51,10 +51,16 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenario", type=Path)
     ap.add_argument("-n", "--replications", type=int, default=5)
+    ap.add_argument("--per-run", action="store_true", help="also each replication's makespan and incidents")
     args = ap.parse_args()
     phys, tp = run(args.scenario, "physics", args.replications)
     surr, ts = run(args.scenario, "surrogate", args.replications)
     print(f"{args.scenario}: {args.replications} replications each; physics {tp:.1f} s, surrogate {ts:.1f} s wall")
+    if args.per_run:
+        for r, (a, b) in enumerate(zip(phys, surr, strict=True)):
+            print(f"  replication {r}: makespan physics {a['makespan_s']:.1f} s ({a['incidents']['count']} incidents, "
+                  f"{a['incidents']['lost_s']:.1f} s lost), surrogate {b['makespan_s']:.1f} s "
+                  f"({b['incidents']['count']} incidents)")
     print("| metric | physics mean | surrogate mean | difference | within 10 % |\n|---|---|---|---|---|")
     for name, get in METRICS:
         a = [get(m) for m in phys]
