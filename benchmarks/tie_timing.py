@@ -29,7 +29,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from workers.motion import load_clip  # noqa: E402
-from workers.motion.retarget.bends import bend_phases  # noqa: E402
+from workers.motion.retarget import bend_phases  # noqa: E402
 from workers.skills import Skill  # noqa: E402
 from workers.skills.evaluate import run_episode  # noqa: E402
 

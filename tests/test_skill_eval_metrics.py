@@ -46,7 +46,7 @@ def test_lowering_and_rise_are_measured_as_the_real_bends_phases_are() -> None:
     skill at a slab height it tracks its kinematic reference measured the same way (the body lags a little), and
     it is far shorter than the reference's phase spans (which the detector's thresholds trim)."""
     from workers.motion import PHASE_ORDER
-    from workers.motion.retarget.bends import bend_phases
+    from workers.motion.retarget import bend_phases
 
     skill = Skill.load(ROOT / "models" / "rebar_tie")
     env = skill.make_env()

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import mannwhitneyu
 
-from workers.motion.retarget.bends import bend_phases
+from workers.motion.retarget import bend_phases
 from workers.skill_env import SkillEnv
 
 Policy = Callable[[np.ndarray], np.ndarray]

@@ -18,7 +18,8 @@ from workers.training.gail import DiscriminatorUpdateCallback, GAILRewardWrapper
 from workers.training.presets import Preset, get_preset
 from workers.training.session import TrainRequest
 from workers.training.spec import load_skill_spec
-from workers.training.threaded_vec import VEC_ENVS, ThreadedVecEnv, make_vec_env, split_envs
+from workers.training.threaded_vec import VEC_ENVS, ThreadedVecEnv, make_vec_env
 from workers.training.trainer import ThreadPhaseCallback, train
+from workers.training.vec_chunks import split_envs
 
 __all__ = ["BCConfig", "BCData", "BatchedVecEnv", "DiscriminatorTrainer", "DiscriminatorUpdateCallback", "GAILRewardWrapper", "Pairing", "Preset", "ThreadedVecEnv", "ThreadPhaseCallback", "TrainRequest", "TrainingAdapter", "VEC_ENVS", "_load_clips", "behaviour_clone", "demo_transitions", "get_preset", "load_skill_spec", "load_tensors", "make_vec_env", "mj_step_address", "save_tensors", "sha256_file", "split_envs", "train", "verify_manifest", "write_json", "write_manifest"]

@@ -41,7 +41,7 @@ from stable_baselines3.common.vec_env import VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from workers.errors import ConfigError
-from workers.training.threaded_vec import split_envs
+from workers.training.vec_chunks import split_envs
 
 
 class _Shared:

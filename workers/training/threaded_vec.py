@@ -27,6 +27,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
 from workers.errors import ConfigError
+from workers.training.vec_chunks import split_envs
 
 VEC_ENVS = ("dummy", "threaded", "batched", "process")  # the VecEnvs a preset can name
 
@@ -59,13 +60,6 @@ class _EnvStep(NamedTuple):
     truncated: bool
     info: dict[str, Any]  # with ``TimeLimit.truncated`` and, at an episode end, ``terminal_observation``
     reset_info: dict[str, Any] | None  # the reset's info when the episode ended, else None
-
-
-def split_envs(num_envs: int, n_threads: int) -> list[range]:
-    """Contiguous, near-equal index ranges, one per thread (the first goes to the calling thread)."""
-    n = max(1, min(n_threads, num_envs))
-    bounds = [round(k * num_envs / n) for k in range(n + 1)]
-    return [range(bounds[k], bounds[k + 1]) for k in range(n)]
 
 
 class ThreadedVecEnv(DummyVecEnv):
