@@ -108,13 +108,15 @@ def run_episode(env: SkillEnv, policy: Policy, height: float, seed: int,
                 "reach_s": tuple(x - cycle for x in tie_s), "tool_min_dist_m": tuple(tool_min),
                 "spacing_m": _spacing(env)}
     phases = {} if info["fallen"] or not np.all(np.isfinite(root_z)) else bend_phases(np.asarray(root_z))
-    posture = {"lower_posture_s": (phases["lower"][1] - phases["lower"][0]) * dt,
-               "rise_posture_s": (phases["rise"][1] - phases["rise"][0]) * dt} if phases else {}
+    nan = float("nan")
+    lower_posture = (phases["lower"][1] - phases["lower"][0]) * dt if phases else nan
+    rise_posture = (phases["rise"][1] - phases["rise"][0]) * dt if phases else nan
     return EpisodeResult(height, seed, bool(info.get("is_success", False)), bool(info["fallen"]),
                          bool(info["progress"] >= 1.0), completion, min_dist, steps,
                          float(np.median(tie_dist)) if tie_dist else float("nan"),
                          float(np.sqrt(torque_sq / torque_n)) if torque_n else float("nan"),
-                         float(np.sqrt(jerk_sq / jerk_n)) if jerk_n else float("nan"), lower, rise, **posture, **ties)
+                         float(np.sqrt(jerk_sq / jerk_n)) if jerk_n else float("nan"), lower, rise,
+                         lower_posture_s=lower_posture, rise_posture_s=rise_posture, **ties)
 
 
 def _spacing(env: SkillEnv) -> float:
