@@ -133,7 +133,9 @@ def test_walk_spec_loads_through_the_training_spec_loader() -> None:
     assert spec.task == "walk" and spec.env.command.reference == "planned_family"
     c = spec.env.command
     assert c.stepper.turn_place_rad == pytest.approx(0.3, abs=1e-3) and c.stepper.turn_walk_rad == pytest.approx(0.15, abs=1e-3)
-    assert spec.env.reward.composition == "gated_turn" and spec.env.reward.speed_target == "reference"
+    r = spec.env.reward
+    assert r.composition == "sum" and r.speed_target == "reference" and spec.env.observe_reference
+    assert r.w_pose == pytest.approx(0.3) and r.w_turn == pytest.approx(0.1) and spec.preset == "walk_quiet"
     assert spec.env.time_limit_speed == pytest.approx(0.5) and spec.env.time_slack_s == pytest.approx(12.0)
     assert c.stride_m == pytest.approx(2 * c.planned_step_m) and c.speed_mps == pytest.approx(c.planned_step_m / c.planned_step_s)
     assert spec.clip_paths and spec.held_out_paths

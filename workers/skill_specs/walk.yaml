@@ -35,17 +35,18 @@ command: {speed_mps: 0.6, accel_mps2: 1.2, decel_mps2: 0.8, stride_m: 0.6, refer
                            # in-place turn of 0.3 rad per step stood 10.3 of 10.3 s); in place above 0.6 rad of error
 time_limit: {speed_mps: 0.5, slack_s: 12.0}   # path length / 0.5 m/s + 12 s: a 180-degree start turn takes 5.5 s,
                            # the planned start 1.8 s and the stop 2.5 s (8 s before)
-reward: {w_task: 0.8, w_velocity: 0.45, w_heading: 0.2, w_lateral: 0.2, w_goal: 0.15, w_upright: 0.15, w_pose: 0.1,
-         w_turn: 0.0, turn_sigma: 0.3, turn_floor: 0.3, composition: gated_turn, speed_target: reference}
-         # gated_turn: heading, lateral, upright and pose pay only while the body moves as commanded, and moving as
-         # commanded means its planar velocity and its yaw rate (averaged over a step) both match the reference:
-         # the velocity term and the gate are multiplied by 0.3 + 0.7 exp(-(yaw-rate error / 0.3 rad/s)^2). Run 3 with "sum"
-         # learned to stand still; run 6's first 2 M samples with "gated" (and a separate turn term) learned to
-         # march in place facing away from the path, where the planned turn in place sets the velocity target to 0
-         # (0.6 reward per step for 24 s); run 7 with no floor (0 + 1 x the kernel) never lived past the planned start,
-         # where not turning earned nothing (models/walk/NOTES.md). speed_target reference: the planned steps' speed
-         # (run 5 used "path": its single cycle's reference speed slowed to 0.3 x while facing away, and run 4 kept
-         # facing away).
+observe_reference: true   # session 13: the 28 reference joints the next residual is added to, in the observation:
+                          # the phase and the reference speed alone do not tell a turn in place, the planned start or
+                          # the stop from a straight step (run 9 marched in place and never turned; models/walk/NOTES.md)
+reward: {w_task: 0.8, w_velocity: 0.25, w_heading: 0.05, w_lateral: 0.1, w_goal: 0.1, w_upright: 0.1, w_pose: 0.3,
+         w_turn: 0.1, turn_sigma: 0.3, composition: sum, speed_target: reference}
+         # session 13 (run 11): DeepMimic-weighted. Pose tracking of the planned step 0.3, velocity toward the carrot
+         # point at the planned speed 0.25, yaw rate of the planned step 0.1 (averaged over a step, sigma 0.3 rad/s),
+         # lateral 0.1, standing at the goal 0.1, upright 0.1, heading 0.05; the terms add. A body that marches
+         # without turning loses the pose and turn shares on every step of a planned turn. Before (runs 6-9):
+         # gated_turn (heading, lateral, upright and pose paid only while velocity and yaw rate matched, with a 0.3
+         # floor): run 6 marched in place facing away, run 7 (no floor) never lived past the planned start, run 9
+         # stayed up but marched in place (models/walk/NOTES.md).
 # Mid-walk starts: half the training episodes (the walk preset's rsi_prob 0.5) start in a steady state of one of
 # the family's cycles (450 states), the step chooser on that cycle; the others from standing, as every evaluation.
 # Run 8 had none (only standing starts): with the exploration noise (log-std -1.2) the planned start from standing
@@ -65,4 +66,4 @@ demonstrations:
     - {clip: held_out/cmu_06_01.npz, repository: una-dinosauria/cmu-mocap, path: 06/06_01.bvh,
        commit: 34e1472e5b8c234d40a62bb9cd969b5910fa1803, trial: "subject 6 trial 1: walk",
        derived: "sources/cmu_06_01_30fps_0.64s.bvh = reference-pose line + capture frames 1, 5, ..., 77 (every 4th, 0.64 s), values copied unchanged, Frame Time .0333333"}
-preset: walk
+preset: walk_quiet   # log-std -2.0: the walk preset's -1.2 toppled the planned start within ~1 s (run 8)
