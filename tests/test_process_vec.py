@@ -14,7 +14,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
-import torch
 from stable_baselines3.common.vec_env import DummyVecEnv
 from vec_helpers import TINY, rollout, skill_fns
 
@@ -153,20 +152,3 @@ def test_envs_that_share_state_are_refused(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="adaptive height sampler.*--vec-env threaded"):
         train(TrainRequest(spec, preset, steps=64, seed=0, out=tmp_path / "out", progress=False))
     assert not (tmp_path / "out").exists()
-
-
-def test_trainer_learns_the_same_weights_in_processes(tmp_path: Path) -> None:
-    spec_path = tmp_path / "tiny.yaml"
-    spec_path.write_text(textwrap.dedent(TINY))
-    spec = load_skill_spec(spec_path)
-    base = get_preset("fast")
-    ppo = dataclasses.replace(base.ppo, n_envs=3, n_steps=64, batch_size=192)
-    weights = {}
-    for vec, threads in (("dummy", 1), ("process", 2)):
-        preset = dataclasses.replace(base, ppo=ppo, vec_env=vec, vec_threads=threads, update_threads=1)
-        out = tmp_path / vec
-        train(TrainRequest(spec, preset, steps=384, seed=0, out=out, progress=False))
-        weights[vec] = [(out / f).read_bytes() for f in ("policy.safetensors", "discriminator.safetensors",
-                                                        "obs_norm.safetensors")]
-    assert weights["dummy"] == weights["process"]
-    assert torch.get_num_threads() == base.torch_threads

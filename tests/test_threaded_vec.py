@@ -109,7 +109,7 @@ def test_bad_vec_env_choices_are_config_errors() -> None:
 
 
 def test_trainer_learns_the_same_weights_with_every_vec_env(tmp_path: Path) -> None:
-    """DummyVecEnv with one thread, ThreadedVecEnv, and BatchedVecEnv with two torch threads in the updates,
+    """DummyVecEnv with one thread, ThreadedVecEnv, and BatchedVecEnv and ProcessVecEnv with two torch threads in the updates,
     each from another state of torch's global generator (the trainer seeds its own)."""
     spec_path = tmp_path / "tiny.yaml"
     spec_path.write_text(textwrap.dedent(TINY))
@@ -117,7 +117,7 @@ def test_trainer_learns_the_same_weights_with_every_vec_env(tmp_path: Path) -> N
     base = get_preset("fast")
     ppo = dataclasses.replace(base.ppo, n_envs=3, n_steps=64, batch_size=192)
     weights = {}
-    runs = (("dummy", 1, 1), ("threaded", 2, 1), ("batched", 2, 2))
+    runs = (("dummy", 1, 1), ("threaded", 2, 1), ("batched", 2, 2), ("process", 2, 2))
     for k, (vec, threads, update) in enumerate(runs):
         preset = dataclasses.replace(base, ppo=ppo, vec_env=vec, vec_threads=threads, update_threads=update)
         out = tmp_path / vec
@@ -128,3 +128,4 @@ def test_trainer_learns_the_same_weights_with_every_vec_env(tmp_path: Path) -> N
     assert torch.get_num_threads() == base.torch_threads  # the trainer restores the rollout threads
     assert weights["dummy"] == weights["batched"]
     assert weights["dummy"] == weights["threaded"]
+    assert weights["dummy"] == weights["process"]

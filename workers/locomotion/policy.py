@@ -138,6 +138,7 @@ class WalkController:
         self.states: list[CommandState | None] = [None] * n
         self._still = np.zeros(n)
         self._ranges = joint_ranges()
+        self._refs = np.zeros((n, NUM_JOINTS))  # each worker's reference joints of the current step
 
     def start(self, i: int, path_xy: np.ndarray) -> None:
         """Worker ``i`` walks ``path_xy`` (K, 2) [m]; the first vertex is where it stands now."""
@@ -164,8 +165,9 @@ class WalkController:
                 continue
             cmd.advance(st, root_xy[i], float(yaw[i]), c.control_dt, c.command, family)
             obs[i, :COMMAND_DIM] = cmd.features(st, root_xy[i], float(yaw[i]), c.command)
+            self._refs[i] = cmd.reference_joints(st, c.command, self.skill.cycle)  # what this step's residual corrects
             if c.observe_reference:
-                obs[i, WALK_OBS_DIM:] = cmd.reference_joints(st, c.command, self.skill.cycle)
+                obs[i, WALK_OBS_DIM:] = self._refs[i]
         return obs
 
     def step(self, motion: np.ndarray, root_xy: np.ndarray, yaw: np.ndarray,
@@ -185,8 +187,7 @@ class WalkController:
         for i, st in enumerate(self.states):
             if st is None:
                 continue
-            ref = cmd.reference_joints(st, c.command, self.skill.cycle)
-            targets[i] = pd_targets(act[i], ref, c, self._ranges)
+            targets[i] = pd_targets(act[i], self._refs[i], c, self._ranges)
             goal[i] = float(np.hypot(*(st.goal - root_xy[i])))
             speed = float(np.hypot(*root_vel_xy[i]))
             near = st.s > st.length - c.reward.goal_m - 0.3 and goal[i] < c.reward.goal_m

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from workers.skills.evaluate import EpisodeResult
+from workers.skills.evaluate import EpisodeResult, _nanmedian
 from workers.skills.loader import Skill
 
 
@@ -34,16 +34,11 @@ def tie_bands(results: Sequence[EpisodeResult]) -> dict[str, dict[str, float | N
         out[name] = {"ties": n, "ties_done_rate": sum(r.ties_done for r in rs) / n, "tool_within_3cm_rate": near / n,
                      "median_tie_s": float(np.median(ts)) if ts else None,
                      "median_reach_s": float(np.median(rc)) if rc else None,
-                     "lower_s": _median([r.lower_s for r in rs]),
-                     "lower_posture_s": _median([r.lower_posture_s for r in rs]),
-                     "rise_posture_s": _median([r.rise_posture_s for r in rs])}
+                     "lower_s": _nanmedian([r.lower_s for r in rs]),
+                     "lower_posture_s": _nanmedian([r.lower_posture_s for r in rs]),
+                     "rise_posture_s": _nanmedian([r.rise_posture_s for r in rs])}
     return out
 
-
-def _median(values: Sequence[float]) -> float | None:
-    x = np.asarray(values, dtype=float)
-    x = x[np.isfinite(x)]
-    return float(np.median(x)) if len(x) else None
 
 
 def tie_lines(m: dict[str, Any], skill: Skill) -> list[str]:

@@ -175,7 +175,6 @@ class ProcessVecEnv(VecEnv):
         self._conns: list[Connection] = []
         self._procs: list[Any] = []
         self.closed = False
-        self.spin_s = spin_s
         self._own = _Server([], chunks[0], None)  # filled below, once the shared arrays exist
         first = env_fns[0]()
         obs_space, act_space = first.observation_space, first.action_space

@@ -53,8 +53,9 @@ def _build(req: TrainRequest, adapter: TrainingAdapter | None = None) -> TrainSe
     torch.manual_seed(req.seed)
     rng = np.random.default_rng(req.seed)
     preset = req.preset
-    adapter = req.spec.make_adapter() if adapter is None else adapter
-    _check_vec_env(req, adapter)
+    if adapter is None:  # train() builds and checks its adapter before anything is written
+        adapter = req.spec.make_adapter()
+        _check_vec_env(req, adapter)
     base: VecEnv = make_vec_env(adapter.env_fns(preset, req.seed), preset.vec_env, preset.vec_threads)
     disc = wrapper = None
     if preset.method in ("gail", "bc_gail"):
